@@ -1,0 +1,78 @@
+# OpenEV-ThermoSciML — every result behind one target.  `make help` lists the targets.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+UV_VERSION := 0.13.14
+JOBS   ?= $(shell nproc)
+export JOBS
+export MPLBACKEND := Agg
+# one BLAS thread per process: the experiments parallelise over runs instead
+export OPENBLAS_NUM_THREADS := 1
+export OMP_NUM_THREADS := 1
+export MKL_NUM_THREADS := 1
+
+.PHONY: help setup lock data test unit gates bench reproduce notebooks paper clean
+
+help:  ## list the targets
+	@grep -E '^[a-zA-Z_%./-]+:.*## ' $(MAKEFILE_LIST) | \
+	  awk 'BEGIN {FS = ":.*## "} {printf "  make %-12s %s\n", $$1, $$2}'
+
+PIP_QUIET := 2> >(grep -v 'is ignored: it is neither a file nor a directory' >&2)
+
+$(STAMP): environment.lock pyproject.toml
+	@echo "==> creating $(VENV) from environment.lock with $(PYTHON)"
+	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), "Python 3.11 is required, found " + sys.version' 
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock $(PIP_QUIET)
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . $(PIP_QUIET)
+	$(PY) -m pip check
+	touch $@
+
+setup: $(STAMP)  ## create .venv and install exactly environment.lock (hash-checked) + openev editable
+
+lock:  ## regenerate environment.lock from the ranges in pyproject.toml (uv pip compile)
+	test -x .venv-lock/bin/uv || ($(PYTHON) -m venv .venv-lock && .venv-lock/bin/pip install --quiet uv==$(UV_VERSION))
+	.venv-lock/bin/uv pip compile pyproject.toml --extra build --generate-hashes \
+	  --python-version 3.11 --python-platform x86_64-manylinux_2_35 \
+	  --no-header --output-file environment.lock
+	@echo "# locked for CPython 3.11, Linux x86-64 (glibc >= 2.35) by 'make lock' (uv $(UV_VERSION))" | cat - environment.lock > environment.lock.tmp && mv environment.lock.tmp environment.lock
+
+data: $(STAMP)  ## fetch registry inputs into data/raw, verify every input against data/MANIFEST.csv
+	$(VENV)/bin/openev data
+
+unit: $(STAMP) data  ## unit tests only (tests/unit)
+	$(PY) -m pytest tests/unit -q
+
+test: $(STAMP) data  ## unit tests and the gate tests (what CI runs)
+	$(PY) -m pytest tests -q
+
+gates: $(STAMP) data  ## run the 13 gates, one line each, and write results/gates.csv
+	$(PY) -m pytest tests/gates -q -m gate
+
+bench: $(STAMP) data  ## benchmarks of the hot paths (plant step, ...), written to results/bench.csv
+	$(PY) -m openev.bench
+
+# ---------------------------------------------------------------- notebooks -> results/
+# Each notebook is a file target: it reruns when it, or the library, changed since its
+# last successful execution (stamps live in the cache, so a fresh clone reruns all).
+SRC       := $(wildcard src/openev/*.py src/openev/*/*.py)
+NB_STAMPS := .cache/stamps
+NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
+NB_DONE   := $(patsubst notebooks/%.py,$(NB_STAMPS)/%.done,$(NOTEBOOKS))
+
+$(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
+	@mkdir -p $(NB_STAMPS)
+	$(VENV)/bin/openev notebook $<
+	@touch $@
+
+notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)
+
+reproduce: $(STAMP) data notebooks  ## regenerate every table, figure and value in results/
+
+clean:  ## remove caches (keeps .venv and committed results)
+	rm -rf .cache .pytest_cache
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +
