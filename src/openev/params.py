@@ -94,6 +94,8 @@ class BatteryParams(_Checked):
                              "added core-to-surface conductance at full pump flow (plate convection)")
     ha_W_K: float = P(10.0, "W/K", 0.5, 100.0, "assumed",
                       "surface-to-ambient convection of the under-floor pack")
+    i_max_A: float = P(400.0, "A", 100.0, 1000.0, "steinstraeter2020data",
+                       "discharge current limit (the i3 logs peak at 398 A)")
     aging_ea_J_mol: float = P(31.5e3, "J/mol", 10e3, 80e3, "wang2011",
                               "activation energy of the Arrhenius aging severity")
     aging_c_rate_coeff: float = P(0.3, "-", 0.0, 2.0, "wang2011", "C-rate factor of the severity (1 + k |C|)")
@@ -111,6 +113,8 @@ class HeatPumpParams(_Checked):
 
     p_comp_max_W: float = P(3500.0, "W", 500.0, 10e3, "steinstraeter2020data",
                             "compressor electrical power at u_comp = 1 (the i3 logs peak at 3.3 kW A/C power)")
+    p_heat_max_W: float = P(6000.0, "W", 1000.0, 12e3, "steinstraeter2020data",
+                            "heating-mode electrical power at u_comp = 1 (heat pump + PTC stage; i3 logs: 5.5-7 kW)")
     cop_cool_ref: float = P(3.0, "-", 1.5, 6.0, "assumed", "cooling COP at the reference ambient (R134a, 25 degC)")
     cop_cool_slope_per_K: float = P(0.08, "1/K", 0.0, 0.3, "assumed", "fall of the cooling COP per K of ambient")
     cop_cool_min: float = P(1.2, "-", 0.5, 3.0, "assumed", "floor of the cooling COP at very hot ambient")
