@@ -133,8 +133,8 @@ class HeatPumpParams(_Checked):
                             "hottest supply air the condenser can deliver (approach limit)")
     t_chiller_min_K: float = P(283.15, "K", 273.15, 293.15, "assumed", "coldest coolant the chiller delivers")
     t_coolant_max_K: float = P(313.15, "K", 298.15, 333.15, "assumed", "hottest coolant for battery heating")
-    m_blow_max_kg_s: float = P(0.12, "kg/s", 0.03, 0.3, "assumed", "blower air mass flow at u_blow = 1 (~360 m^3/h)")
-    p_blow_max_W: float = P(300.0, "W", 50.0, 800.0, "assumed", "blower electrical power at u_blow = 1 (cubic law)")
+    m_blow_max_kg_s: float = P(0.15, "kg/s", 0.03, 0.3, "assumed", "blower air mass flow at u_blow = 1 (~450 m^3/h)")
+    p_blow_max_W: float = P(350.0, "W", 50.0, 800.0, "assumed", "blower electrical power at u_blow = 1 (cubic law)")
     g_loop_max_W_K: float = P(400.0, "W/K", 50.0, 2000.0, "assumed",
                               "battery-loop conductance (plate to chiller) at full pump flow")
     p_pump_max_W: float = P(100.0, "W", 10.0, 400.0, "assumed", "coolant pump electrical power at u_pump = 1 (cubic)")
@@ -148,9 +148,10 @@ class CabinParams(_Checked):
     volume_m3: float = P(2.6, "m^3", 1.5, 6.0, "assumed", "cabin air volume of a compact four-seater")
     c_air_J_K: float = P(2.0e4, "J/K", 3e3, 1e5, "assumed",
                          "air node: 3 kg of air plus the fast surface layers coupled to it (marcos2014)")
-    c_trim_J_K: float = P(1.2e5, "J/K", 2e4, 5e5, "assumed", "interior (seats, dashboard, panels), ~100 kg")
+    c_trim_J_K: float = P(8.0e4, "J/K", 2e4, 5e5, "assumed",
+                          "interior surface layers (seats, dashboard, panels) active on trip time scales")
     ua_W_K: float = P(35.0, "W/K", 5.0, 150.0, "marcos2014", "envelope conductance air-to-ambient")
-    h_at_W_K: float = P(80.0, "W/K", 10.0, 400.0, "assumed", "air-to-trim convection, ~10 m^2 at 8 W/(m^2 K)")
+    h_at_W_K: float = P(100.0, "W/K", 10.0, 400.0, "assumed", "air-to-trim convection, ~10 m^2 at 10 W/(m^2 K)")
     solar_aperture_m2: float = P(0.9, "m^2", 0.1, 3.0, "assumed",
                                  "glazing area x SHGC x projection: solar gain = aperture x I_sol")
     beta_trim: float = P(0.8, "-", 0.0, 1.0, "assumed", "share of the solar gain absorbed by the trim")

@@ -25,6 +25,7 @@ DISTURBANCES = ("p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ")
 OBSERVED = ("soc", "t_batt_K", "t_cab_K", "co2_ppm")
 N_X, N_U, N_D = len(STATES), len(INPUTS), len(DISTURBANCES)
 DT_S = 1.0
+ULPS = 4.0  # round-off floor of the balance check, in units in the last place of the state
 
 # physically admissible ranges of the states and disturbances (for input checking and fuzzing)
 STATE_RANGE = {"soc": (0.0, 1.0), "t_core_K": (223.15, 353.15), "t_surf_K": (223.15, 353.15),
@@ -64,8 +65,8 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                          f"min {u[:, j].min():.6g}, max {u[:, j].max():.6g}")
     if (x[:, 0] < 0.0).any() or (x[:, 0] > 1.0).any():
         raise ValueError("state 'soc' outside [0, 1]")
-    if (x[:, 1:5] <= 0.0).any():
-        raise ValueError("temperatures must be in kelvin (> 0)")
+    if (x[:, 1:5] < 150.0).any() or (d[:, 1] < 150.0).any():
+        raise ValueError("temperatures must be in kelvin (values below 150 K look like Celsius)")
     if (d[:, 3] < 0.0).any() or (d[:, 2] < 0.0).any():
         raise ValueError("disturbances 'n_occ' and 'i_sol_W_m2' must be non-negative")
     return x, u, d
@@ -175,7 +176,10 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
     ``co2``         V dC = (n G - Q_fresh (C - C_amb)) dt
     ``vehicle``     whole-vehicle first law: chemical energy + solar + occupants =
                     traction + aux + heat stored + heat to ambient
-    Each residual is divided by the sum of the magnitudes of its terms.
+    Each residual is the imbalance, less the round-off floor of the stored quantity
+    (``ULPS`` units in the last place of the state it updates: an error below the state's
+    float64 resolution is round-off, not a violation), divided by the sum of the
+    magnitudes of the balance's terms.
     """
     b, cab, air = p.battery, p.cabin, p.air
     dsoc = x_next[:, 0] - x[:, 0]
@@ -184,25 +188,31 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
     d_co2 = x_next[:, 5] - x[:, 5]
     t_amb = d[:, 1]
 
-    def rel(*terms):
+    eps = ULPS * np.finfo(float).eps
+
+    def rel(*terms, stored=0.0):
         total = sum(terms)
         scale = sum(np.abs(t) for t in terms) + 1e-300
-        return np.abs(total) / scale
+        return np.maximum(np.abs(total) - eps * np.abs(stored), 0.0) / scale
 
+    u_batt = b.c_core_J_K * np.abs(x[:, 1]) + b.c_surf_J_K * np.abs(x[:, 2])  # stored heat (scale)
+    u_cab = cab.c_air_J_K * np.abs(x[:, 3]) + cab.c_trim_J_K * np.abs(x[:, 4])
     e_chem = f["v_oc_V"] * f["i_A"] * dt_s
     s_batt = b.c_core_J_K * d_core + b.c_surf_J_K * d_surf
     s_cab = cab.c_air_J_K * d_air + cab.c_trim_J_K * d_trim
     q_cab_amb = -(f["q_env_W"] + f["q_fresh_W"])  # cabin heat lost to ambient (W)
     return {
         "electrical": rel(e_chem, -f["p_load_W"] * dt_s, -f["q_gen_W"] * dt_s),
-        "charge": rel(3600.0 * b.capacity_Ah * dsoc, f["i_A"] * dt_s),
+        "charge": rel(3600.0 * b.capacity_Ah * dsoc, f["i_A"] * dt_s, stored=3600.0 * b.capacity_Ah * x[:, 0]),
         "battery": rel(s_batt, -f["q_gen_W"] * dt_s, -f["q_batt_hvac_W"] * dt_s, -f["p_pump_W"] * dt_s,
-                       f["q_batt_amb_W"] * dt_s),
+                       f["q_batt_amb_W"] * dt_s, stored=u_batt),
         "cabin": rel(s_cab, -f["q_cab_hvac_W"] * dt_s, -f["p_blow_W"] * dt_s, -f["q_occ_W"] * dt_s,
-                     -f["q_sol_W"] * dt_s, q_cab_amb * dt_s),
+                     -f["q_sol_W"] * dt_s, q_cab_amb * dt_s, stored=u_cab),
         "co2": rel(cab.volume_m3 * d_co2, -f["co2_gen_ppm_m3_s"] * dt_s,
-                   f["m_fresh_kg_s"] / cab.rho_air_kg_m3 * (x[:, 5] - air.co2_amb_ppm) * dt_s),
+                   f["m_fresh_kg_s"] / cab.rho_air_kg_m3 * (x[:, 5] - air.co2_amb_ppm) * dt_s,
+                   stored=cab.volume_m3 * x[:, 5]),
         "vehicle": rel(e_chem, f["q_sol_W"] * dt_s, f["q_occ_W"] * dt_s,
                        -f["p_trac_W"] * dt_s, -p.vehicle.p_aux_W * np.ones_like(e_chem) * dt_s,
-                       -s_batt, -s_cab, -f["q_hp_amb_W"] * dt_s, -f["q_batt_amb_W"] * dt_s, -q_cab_amb * dt_s),
+                       -s_batt, -s_cab, -f["q_hp_amb_W"] * dt_s, -f["q_batt_amb_W"] * dt_s, -q_cab_amb * dt_s,
+                       stored=u_batt + u_cab),
     }

@@ -1,0 +1,180 @@
+"""Episodes: a controller closes the loop on a plant through one scenario.
+
+The loop is BOPTEST-like and narrow::
+
+    plant.reset(x0)
+    every control step:  u = controller.act(observation, forecast)
+                         trajectory = plant.advance(u, disturbances of the next 10 s)
+
+:func:`run_episode` accepts any object with ``reset``/``advance`` (the Python plant here, the
+FMU plant in :mod:`openev.fmu`) and any :class:`Controller`.  It returns the tidy 1 s frame
+and the KPIs of :mod:`openev.metrics`, which are pure functions of the frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import pandas as pd
+
+from . import battery, comfort, metrics, plant
+from .params import PlantParams
+from .scenarios import Scenario
+
+CONTROL_DT_S = 10.0  # the control step shared by every controller, surrogate and the MPC
+
+FLOW_COLUMNS = ("p_comp_W", "p_blow_W", "p_pump_W", "p_hvac_W", "p_unmet_W", "i_A", "q_gen_W",
+                "q_cab_hvac_W", "q_batt_hvac_W", "cop")
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a controller sees at a control instant.
+
+    ``x`` is the full plant state (a state estimate in a vehicle: pack core and surface,
+    cabin air and interior, CO2 sensor); ``y`` the observed ``[soc, t_batt_K, t_cab_K,
+    co2_ppm]``; ``d`` the disturbances measured now ``[p_trac_W, t_amb_K, i_sol_W_m2, n_occ]``.
+    """
+
+    time_s: float
+    x: np.ndarray
+    y: np.ndarray
+    d: np.ndarray
+    u_prev: np.ndarray
+    scenario: Scenario
+    params: PlantParams
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """Anything with ``act(observation, forecast) -> u`` (5 commands in [0, 1]).
+
+    ``reset(scenario, seed)`` is optional; ``forecast`` is the disturbance preview of the
+    episode's forecaster (``None`` when the episode runs without one).
+    """
+
+    def act(self, observation: Observation, forecast) -> np.ndarray: ...
+
+
+class ConstantController:
+    """Holds one command vector (open loop)."""
+
+    name = "constant"
+
+    def __init__(self, u):
+        self.u = np.asarray(u, dtype=float)
+
+    def act(self, observation: Observation, forecast) -> np.ndarray:
+        return self.u
+
+
+class PythonPlant:
+    """The Python plant with the stateful ``reset``/``advance`` interface of an episode."""
+
+    name = "python"
+
+    def __init__(self, params: PlantParams | None = None):
+        self.params = params or PlantParams()
+        self.x: np.ndarray | None = None
+
+    def reset(self, x0) -> np.ndarray:
+        self.x = np.asarray(x0, dtype=float).reshape(1, plant.N_X).copy()
+        plant.validate(self.x, np.zeros((1, plant.N_U)), np.array([[0.0, 293.15, 0.0, 1.0]]))
+        return self.x[0].copy()
+
+    def advance(self, u, d_block) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Hold ``u`` over the rows of ``d_block`` (one per 1 s step).
+
+        Returns the states *after* each step ``[n, 6]`` and the flows *during* each step.
+        """
+        if self.x is None:
+            raise RuntimeError("call reset(x0) before advance()")
+        u = np.asarray(u, dtype=float).reshape(1, plant.N_U)
+        d_block = np.asarray(d_block, dtype=float).reshape(-1, plant.N_D)
+        plant.validate(self.x, u, d_block[:1])
+        n = len(d_block)
+        xs = np.empty((n, plant.N_X))
+        rec = {k: np.empty(n) for k in FLOW_COLUMNS}
+        x = self.x
+        for k in range(n):
+            x, f = plant.step(x, u, d_block[k:k + 1], self.params, check=False, with_flows=True)
+            xs[k] = x[0]
+            for c in FLOW_COLUMNS:
+                rec[c][k] = f[c][0]
+        if not np.isfinite(xs).all():
+            raise FloatingPointError("plant state became non-finite")
+        self.x = x
+        return xs, rec
+
+
+def run_episode(scenario: Scenario, controller, seed: int, *, plant_model=None,
+                params: PlantParams | None = None, forecaster=None,
+                control_dt_s: float = CONTROL_DT_S) -> tuple[pd.DataFrame, dict[str, float]]:
+    """Run ``controller`` through ``scenario`` with disturbances of ``seed``.
+
+    Returns the 1 s frame (one row per instant, ``time_s`` from 0 to the scenario's end,
+    states at the instant and the commands/flows of the step that starts there) and its KPIs.
+    """
+    params = params or PlantParams()
+    plant_model = plant_model or PythonPlant(params)
+    dist = scenario.disturbances(seed, params.vehicle)
+    d_all = dist[list(plant.DISTURBANCES)].to_numpy()
+    n_steps = len(dist) - 1  # steps between the samples
+    x0 = scenario.initial_state(seed)
+    x = plant_model.reset(x0)
+    if hasattr(controller, "reset"):
+        controller.reset(scenario, seed)
+    if forecaster is not None:
+        forecaster.reset(scenario, seed, dist)
+    k_ctrl = int(round(control_dt_s))
+    xs = np.empty((n_steps + 1, plant.N_X))
+    us = np.empty((n_steps + 1, plant.N_U))
+    rec = {c: np.empty(n_steps + 1) for c in FLOW_COLUMNS}
+    xs[0] = x
+    u_prev = np.zeros(plant.N_U)
+    for k0 in range(0, n_steps, k_ctrl):
+        k1 = min(k0 + k_ctrl, n_steps)
+        obs = Observation(time_s=float(k0), x=x.copy(), y=plant.observe(x, params), d=d_all[k0].copy(),
+                          u_prev=u_prev.copy(), scenario=scenario, params=params)
+        fc = forecaster.forecast(k0) if forecaster is not None else None
+        u = np.asarray(controller.act(obs, fc), dtype=float).reshape(plant.N_U)
+        if not np.isfinite(u).all() or (u < 0).any() or (u > 1).any():
+            raise ValueError(f"controller {getattr(controller, 'name', controller)!r} returned "
+                             f"{u} at t = {k0} s: commands must be finite and in [0, 1]")
+        traj, f = plant_model.advance(u, d_all[k0:k1])
+        xs[k0 + 1:k1 + 1] = traj
+        us[k0:k1] = u
+        for c in FLOW_COLUMNS:
+            rec[c][k0:k1] = f[c]
+        x = traj[-1]
+        u_prev = u
+    us[-1] = us[-2]
+    for c in FLOW_COLUMNS:  # the last instant has no step after it: repeat the last step's flows
+        rec[c][-1] = rec[c][-2]
+    frame = episode_frame(dist, xs, us, rec, scenario, params)
+    return frame, metrics.compute(frame, params)
+
+
+def episode_frame(dist: pd.DataFrame, xs, us, rec, scenario: Scenario, params: PlantParams) -> pd.DataFrame:
+    """Assemble the tidy per-step frame, with PMV/PPD and aging severity computed in one batch."""
+    frame = pd.DataFrame({"time_s": dist["time_s"].to_numpy()})
+    for j, name in enumerate(plant.STATES):
+        frame[name] = xs[:, j]
+    obs = plant.observe(xs, params)
+    frame["t_batt_K"] = obs[:, 1]
+    frame["grad_K"] = xs[:, 1] - xs[:, 2]
+    for j, name in enumerate(plant.INPUTS):
+        frame[name] = us[:, j]
+    for name in plant.DISTURBANCES:
+        frame[name] = dist[name].to_numpy()
+    frame["speed_m_per_s"] = dist["speed_m_per_s"].to_numpy()
+    for c, v in rec.items():
+        frame[c] = v
+    t_rad, v_air = comfort.cabin_comfort_inputs(xs[:, 3], xs[:, 4], us[:, 1], params.comfort)
+    pmv, ppd = comfort.pmv_ppd(xs[:, 3], t_rad, v_air, scenario.rh_pct, scenario.met, scenario.clo)
+    frame["pmv"], frame["ppd"] = pmv, ppd
+    frame["severity"] = battery.aging_severity(xs[:, 1], rec["i_A"] / params.battery.capacity_Ah, params.battery)
+    frame["t_set_K"] = scenario.t_set_K
+    return frame

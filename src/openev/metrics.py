@@ -1,0 +1,74 @@
+"""KPIs of an episode: pure functions of its per-step (1 s) frame.
+
+=================  =====  ===========================================================
+name               unit   definition
+=================  =====  ===========================================================
+``energy_kWh``     kWh    HVAC electrical energy: compressor (+PTC) + blower + pump
+``comfort_rmse``   --     RMS of PMV over the trip, PMV clipped to the scale [-3, 3]
+``co2_max_ppm``    ppm    peak cabin CO2
+``grad_mean_K``    K      time-mean core-to-surface cell gradient |T_core - T_surf|
+``health_pct``     %      Wells–Riley/Rudnick–Milton infection probability of one
+                          susceptible occupant over the trip (relative ranking)
+``aging_h``        h      integral of the Arrhenius aging severity, in equivalent hours
+                          at 25 degC and zero current (relative SOH-stress proxy)
+=================  =====  ===========================================================
+
+The first five are the paper's gain metrics; a gain is the percentage by which a
+controller improves on the rule-based controller (lower is better for every KPI).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import comfort
+from .params import PlantParams
+
+GAIN_METRICS = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct")
+ALL_METRICS = GAIN_METRICS + ("aging_h",)
+LABELS = {"energy_kWh": "Energy", "comfort_rmse": "Comfort RMSE", "co2_max_ppm": "CO$_2$ max",
+          "grad_mean_K": "Battery gradient", "health_pct": "Health proxy", "aging_h": "Aging proxy"}
+
+
+def _dt(frame: pd.DataFrame) -> np.ndarray:
+    t = frame["time_s"].to_numpy()
+    return np.diff(t, append=t[-1] + (t[-1] - t[-2] if len(t) > 1 else 1.0))
+
+
+def energy_kWh(frame: pd.DataFrame) -> float:
+    return float(np.sum(frame["p_hvac_W"].to_numpy() * _dt(frame)) / 3.6e6)
+
+
+def comfort_rmse(frame: pd.DataFrame) -> float:
+    return float(np.sqrt(np.mean(comfort.pmv_clipped(frame["pmv"].to_numpy()) ** 2)))
+
+
+def co2_max_ppm(frame: pd.DataFrame) -> float:
+    return float(frame["co2_ppm"].max())
+
+
+def grad_mean_K(frame: pd.DataFrame) -> float:
+    return float(np.mean(np.abs(frame["t_core_K"].to_numpy() - frame["t_surf_K"].to_numpy())))
+
+
+def health_pct(frame: pd.DataFrame, p: PlantParams) -> float:
+    f = comfort.rebreathed_fraction(frame["co2_ppm"].to_numpy(), p.air)
+    dose = float(np.sum(f * _dt(frame)))
+    return float(100.0 * comfort.infection_probability(dose, frame["n_occ"].iloc[0], p.air))
+
+
+def aging_h(frame: pd.DataFrame) -> float:
+    return float(np.sum(frame["severity"].to_numpy() * _dt(frame)) / 3600.0)
+
+
+def compute(frame: pd.DataFrame, p: PlantParams) -> dict[str, float]:
+    """All KPIs of one episode frame."""
+    return {"energy_kWh": energy_kWh(frame), "comfort_rmse": comfort_rmse(frame),
+            "co2_max_ppm": co2_max_ppm(frame), "grad_mean_K": grad_mean_K(frame),
+            "health_pct": health_pct(frame, p), "aging_h": aging_h(frame)}
+
+
+def gain_pct(baseline: float, candidate: float) -> float:
+    """Percentage improvement of ``candidate`` over ``baseline`` (positive = better, lower KPI)."""
+    return float(100.0 * (baseline - candidate) / baseline) if baseline != 0 else float("nan")

@@ -1,0 +1,79 @@
+"""G02 conservation: the plant closes its energy, charge (SOC) and CO2 balances each step to
+round-off (relative 1e-9) in the discrete scheme, and no admissible input gives NaN/inf."""
+
+import numpy as np
+
+from openev import episode, plant, scenarios
+from openev.params import PlantParams
+
+CLAIM = "plant closes energy, charge and CO2 balances each step; no NaN/inf for admissible inputs"
+TOL = 1e-9
+N_FUZZ = 20_000
+
+
+def _fuzz(rng, n):
+    lo = np.array([0.05, 233.15, 233.15, 233.15, 233.15, 350.0])
+    hi = np.array([0.95, 343.15, 343.15, 353.15, 363.15, 8000.0])
+    x = rng.uniform(lo, hi, (n, 6))
+    u = rng.uniform(0.0, 1.0, (n, 5))
+    # a quarter of the commands sit exactly on the bounds of [0, 1]
+    edge = rng.random((n, 5)) < 0.25
+    u[edge] = rng.integers(0, 2, edge.sum())
+    d = np.column_stack([rng.uniform(-60e3, 150e3, n), rng.uniform(243.15, 323.15, n),  # -30..50 degC
+                         rng.uniform(0.0, 1200.0, n), rng.integers(0, 5, n).astype(float)])
+    return x, u, d
+
+
+def test_balances_close_on_seeded_fuzz(gate):
+    p = PlantParams()
+    x, u, d = _fuzz(np.random.default_rng(20261212), N_FUZZ)
+    x1, f = plant.step(x, u, d, p, with_flows=True)
+    finite = bool(np.isfinite(x1).all() and all(np.isfinite(v).all() for v in f.values()))
+    res = plant.balance_residuals(x, x1, f, d, p)
+    worst = {k: float(v.max()) for k, v in res.items()}
+    ok_bal = gate("G02", f"balances, {N_FUZZ} fuzzed states x commands, ambient -30..50 degC", CLAIM,
+                  ", ".join(f"{k} {v:.1e}" for k, v in worst.items()), f"relative <= {TOL:g}",
+                  max(worst.values()) <= TOL)
+    ok_fin = gate("G02", "no NaN/inf over the fuzz", CLAIM, "all finite" if finite else "non-finite values",
+                  "all finite", finite)
+    assert ok_bal and ok_fin, worst
+
+
+def test_balances_close_along_every_scenario(gate):
+    """Step by step through each scenario under a mid-range constant command."""
+    p = PlantParams()
+    worst = 0.0
+    for sc in scenarios.SCENARIOS.values():
+        dist = sc.disturbances(0, p.vehicle)[list(plant.DISTURBANCES)].to_numpy()
+        x = sc.initial_state(0)[None, :]
+        u = np.array([[0.7, 0.6, 0.5, 0.3, 0.3]])
+        for k in range(len(dist) - 1):
+            x1, f = plant.step(x, u, dist[k:k + 1], p, check=False, with_flows=True)
+            worst = max(worst, max(float(v.max()) for v in plant.balance_residuals(x, x1, f, dist[k:k + 1], p).values()))
+            x = x1
+        assert np.isfinite(x).all()
+    ok = gate("G02", "balances along the six scenarios (1 s steps)", CLAIM, f"worst relative {worst:.1e}",
+              f"<= {TOL:g}", worst <= TOL)
+    assert ok
+
+
+def test_balance_check_detects_a_broken_step():
+    """The residuals are not vacuous: a step that drops a heat flow is caught."""
+    p = PlantParams()
+    x, u, d = _fuzz(np.random.default_rng(1), 100)
+    x1, f = plant.step(x, u, d, p, with_flows=True)
+    broken = x1.copy()
+    broken[:, 3] -= f["p_blow_W"] / p.cabin.c_air_J_K  # a step that forgets the blower's heat
+    hit = f["p_blow_W"] > 1.0
+    assert hit.sum() > 50
+    assert plant.balance_residuals(x, broken, f, d, p)["cabin"][hit].min() > 1e-6
+    broken = x1.copy()
+    broken[:, 0] -= 1e-9  # a SOC error of 0.2 mAs (a 60 Ah pack stores 216 000 As)
+    assert plant.balance_residuals(x, broken, f, d, p)["charge"].min() > 1e-9
+
+
+def test_episode_frame_is_finite_for_all_scenarios():
+    for sc in scenarios.SCENARIOS.values():
+        frame, m = episode.run_episode(sc, episode.ConstantController([1.0, 1.0, 1.0, 1.0, 0.5]), seed=3)
+        assert np.isfinite(frame.select_dtypes("number").to_numpy()).all(), sc.key
+        assert all(np.isfinite(v) for v in m.values())

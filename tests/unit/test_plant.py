@@ -1,0 +1,104 @@
+import numpy as np
+import pytest
+
+from openev import plant
+from openev.params import PlantParams
+
+P = PlantParams()
+X = np.array([0.8, 305.0, 303.0, 318.0, 325.0, 900.0])
+D = np.array([15e3, 308.15, 800.0, 2.0])
+
+
+def test_cabin_and_co2_derivative_by_hand_with_hvac_off():
+    u = np.zeros(5)
+    x1 = plant.step(X, u, D, P)[0]
+    c = P.cabin
+    m = c.m_inf_kg_s
+    q_sol = c.solar_aperture_m2 * 800.0
+    d_air = (2 * c.q_occ_W + (1 - c.beta_trim) * q_sol + (c.ua_W_K + m * c.cp_air_J_kgK) * (308.15 - 318.0)
+             + c.h_at_W_K * (325.0 - 318.0)) / c.c_air_J_K
+    d_trim = (c.beta_trim * q_sol + c.h_at_W_K * (318.0 - 325.0)) / c.c_trim_J_K
+    d_co2 = (2 * P.air.co2_gen_m3_s * 1e6 - m / c.rho_air_kg_m3 * (900.0 - P.air.co2_amb_ppm)) / c.volume_m3
+    assert x1[3] - X[3] == pytest.approx(d_air)
+    assert x1[4] - X[4] == pytest.approx(d_trim)
+    assert x1[5] - X[5] == pytest.approx(d_co2)
+
+
+def test_battery_derivative_by_hand():
+    u = np.array([0.0, 0.0, 0.5, 0.0, 0.0])
+    x1, f = plant.step(X, u, D, P, with_flows=True)
+    b = P.battery
+    p_pump = P.heat_pump.p_pump_max_W * 0.125
+    p_load = 15e3 + P.vehicle.p_aux_W + p_pump
+    v = b.n_series * (b.ocv_0_V + b.ocv_slope_V * 0.8)
+    r = b.r0_ref_ohm * np.exp(b.r0_ea_J_mol / 8.314462618 * (1 / 305.0 - 1 / b.t_ref_K))
+    i = (v - np.sqrt(v * v - 4 * r * p_load)) / (2 * r)
+    g = b.g_cs_W_K + 0.5 * b.g_cs_pump_W_K
+    assert f["i_A"][0] == pytest.approx(i)
+    assert x1[0, 0] - 0.8 == pytest.approx(-i / (3600 * 60.0))
+    assert x1[0, 1] - 305.0 == pytest.approx((i * i * r - g * 2.0) / b.c_core_J_K)
+    assert x1[0, 2] - 303.0 == pytest.approx((g * 2.0 + p_pump - b.ha_W_K * (303.0 - 308.15)) / b.c_surf_J_K)
+
+
+def test_capacity_split_moves_cooling_between_cabin_and_battery():
+    u = np.array([[1.0, 1.0, 1.0, 0.0, s] for s in (0.0, 0.5, 1.0)])
+    _, f = plant.step(np.tile(X, (3, 1)), u, np.tile(D, (3, 1)), P, with_flows=True)
+    assert f["q_cab_hvac_W"][0] < f["q_cab_hvac_W"][1] < f["q_cab_hvac_W"][2] == 0.0
+    assert f["q_batt_hvac_W"][0] == 0.0 > f["q_batt_hvac_W"][1] > f["q_batt_hvac_W"][2]
+    assert np.all(f["p_comp_W"] == P.heat_pump.p_comp_max_W)  # one compressor, same power
+
+
+def test_heating_mode_below_switch():
+    d = np.array([5e3, 263.15, 0.0, 1.0])
+    x = np.array([0.8, 263.15, 263.15, 263.15, 263.15, 420.0])
+    _, f = plant.step(x, np.array([1.0, 1.0, 1.0, 0.0, 0.3]), d, P, with_flows=True)
+    assert f["cooling"][0] == 0.0 and f["q_cab_hvac_W"][0] > 0 and f["q_batt_hvac_W"][0] > 0
+    assert f["p_comp_W"][0] == P.heat_pump.p_heat_max_W
+
+
+def test_batch_equals_rows():
+    rng = np.random.default_rng(1)
+    xs = X + rng.normal(0, [0.05, 3, 3, 5, 5, 200], (64, 6))
+    us = rng.uniform(0, 1, (64, 5))
+    ds = D + rng.normal(0, [5e3, 5, 100, 0], (64, 4))
+    batch = plant.step(xs, us, ds, P)
+    rows = np.vstack([plant.step(xs[i], us[i], ds[i], P) for i in range(64)])
+    np.testing.assert_array_equal(batch, rows)
+
+
+@pytest.mark.parametrize("bad_u, match", [
+    ([1.2, 0, 0, 0, 0], "u_comp.*outside"), ([0, 0, 0, -0.1, 0], "f_fresh.*outside"),
+    ([0, np.nan, 0, 0, 0], "u_blow.*NaN"), ([0, 0, 0, 0, np.inf], "s_batt.*NaN"),
+])
+def test_bad_commands_raise(bad_u, match):
+    with pytest.raises(ValueError, match=match):
+        plant.step(X, np.array(bad_u, float), D, P)
+
+
+def test_bad_states_and_shapes_raise():
+    with pytest.raises(ValueError, match="t_air_K.*NaN"):
+        plant.step(np.where(np.arange(6) == 3, np.nan, X), np.zeros(5), D, P)
+    with pytest.raises(ValueError, match="shape"):
+        plant.step(X[:5], np.zeros(5), D, P)
+    with pytest.raises(ValueError, match="kelvin"):
+        plant.step(np.array([0.5, 25.0, 25.0, 25.0, 25.0, 420.0]), np.zeros(5), D, P)
+
+
+def test_parked_hot_soak_reaches_its_steady_state():
+    # HVAC off, constant sun: the cabin settles where gains balance losses
+    x = np.array([[0.8, 308.15, 308.15, 308.15, 308.15, 420.0]])
+    d = np.array([[0.0, 308.15, 850.0, 0.0]])
+    for _ in range(3000):  # 60 000 s at 20 s steps (stable: the air node's time constant is ~150 s)
+        x = plant.step(x, np.zeros((1, 5)), d, P, dt_s=20.0, check=False)
+    c = P.cabin
+    q = c.solar_aperture_m2 * 850.0
+    dT_air = q / (c.ua_W_K + c.m_inf_kg_s * c.cp_air_J_kgK)
+    assert x[0, 3] - 308.15 == pytest.approx(dT_air, rel=1e-3)
+    assert x[0, 4] - x[0, 3] == pytest.approx(c.beta_trim * q / c.h_at_W_K, rel=1e-3)
+
+
+def test_observe_capacity_weighted():
+    y = plant.observe(X, P)
+    b = P.battery
+    assert y[1] == pytest.approx((b.c_core_J_K * 305.0 + b.c_surf_J_K * 303.0) / (b.c_core_J_K + b.c_surf_J_K))
+    assert (y[0], y[2], y[3]) == (X[0], X[3], X[5])
