@@ -87,7 +87,8 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
     # heat pump: one capacity, split by s_batt, saturated by the approach temperatures
     cooling = t_amb >= hp.t_mode_switch_K
     p_comp = u_comp * np.where(cooling, hp.p_comp_max_W, hp.p_heat_max_W)
-    q_avail = heatpump.cop(t_amb, hp) * p_comp
+    cop = heatpump.cop(t_amb, hp)
+    q_avail = cop * p_comp
     m_blow = u_blow * hp.m_blow_max_kg_s
     t_mix = f_fresh * t_amb + (1.0 - f_fresh) * t_air
     q_cab_max = m_blow * cab.cp_air_J_kgK * np.where(cooling, t_mix - hp.t_evap_min_K, hp.t_cond_max_K - t_mix)
@@ -114,7 +115,7 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
         "p_comp_W": p_comp, "p_blow_W": p_blow, "p_pump_W": p_pump, "p_hvac_W": p_hvac,
         "p_load_W": p_load, "p_unmet_W": p_demand - p_load, "p_trac_W": p_load - p.vehicle.p_aux_W - p_hvac,
         "v_oc_V": v_oc, "r0_ohm": r, "i_A": i, "q_gen_W": q_gen,
-        "cop": heatpump.cop(t_amb, hp), "q_avail_W": q_avail, "q_cab_hvac_W": q_cab, "q_batt_hvac_W": q_bat,
+        "cop": cop, "q_avail_W": q_avail, "q_cab_hvac_W": q_cab, "q_batt_hvac_W": q_bat,
         "q_hp_amb_W": p_comp - q_cab - q_bat, "cooling": cooling.astype(float),
         "g_cs_W_K": battery.core_surface_conductance(u_pump, b),
         "q_batt_amb_W": b.ha_W_K * (t_surf - t_amb),
