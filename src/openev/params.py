@@ -1,7 +1,9 @@
 """Physical parameters: one frozen dataclass per subsystem.
 
 Every field carries, as :func:`dataclasses.field` metadata, its unit, its physical bounds
-and its source (a citation key in ``paper/refs.bib``, or ``assumed`` with the reason).
+and its source: a citation key in ``paper/refs.bib``, ``assumed`` with the reason, or
+``reduced`` for the cabin parameters identified from the 8-node reference cabin
+(:func:`openev.reference_cabin.identify_two_node`; a gate re-derives them).
 Constructing a set with a value outside its bounds raises :class:`ParameterError` naming
 the field.  Variants are made with :func:`dataclasses.replace` or :func:`perturb`.
 
@@ -150,11 +152,15 @@ class CabinParams(_Checked):
                          "air node: 3 kg of air plus the fast surface layers coupled to it (marcos2014)")
     c_trim_J_K: float = P(8.0e4, "J/K", 2e4, 5e5, "assumed",
                           "interior surface layers (seats, dashboard, panels) active on trip time scales")
-    ua_W_K: float = P(35.0, "W/K", 5.0, 150.0, "marcos2014", "envelope conductance air-to-ambient")
-    h_at_W_K: float = P(100.0, "W/K", 10.0, 400.0, "assumed", "air-to-trim convection, ~10 m^2 at 10 W/(m^2 K)")
+    ua_W_K: float = P(13.4, "W/K", 2.0, 100.0, "reduced",
+                      "air-to-ambient conductance not through the shell mass (seals, vents, leakage paths)")
+    ua_trim_W_K: float = P(22.7, "W/K", 5.0, 150.0, "reduced",
+                           "shell (glazing, roof, doors, floor) to ambient; steady total with ua_W_K "
+                           "~30 W/K, the scale of marcos2014")
+    h_at_W_K: float = P(93.1, "W/K", 10.0, 400.0, "reduced", "air-to-trim convection, ~10 m^2 at 10 W/(m^2 K)")
     solar_aperture_m2: float = P(0.9, "m^2", 0.1, 3.0, "assumed",
                                  "glazing area x SHGC x projection: solar gain = aperture x I_sol")
-    beta_trim: float = P(0.8, "-", 0.0, 1.0, "assumed", "share of the solar gain absorbed by the trim")
+    beta_trim: float = P(0.842, "-", 0.0, 1.0, "reduced", "share of the solar gain absorbed by the trim")
     m_inf_kg_s: float = P(0.004, "kg/s", 0.0, 0.05, "assumed", "infiltration of outside air (~4 air changes/h)")
     cp_air_J_kgK: float = P(1006.0, "J/(kg K)", 1000.0, 1010.0, "ashrae2021", "specific heat of air")
     rho_air_kg_m3: float = P(1.2, "kg/m^3", 0.9, 1.4, "ashrae2021", "air density for the CO2 balance")

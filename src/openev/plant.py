@@ -120,7 +120,7 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
         "g_cs_W_K": battery.core_surface_conductance(u_pump, b),
         "q_batt_amb_W": b.ha_W_K * (t_surf - t_amb),
         "q_sol_W": q_sol, "q_occ_W": n_occ * cab.q_occ_W,
-        "q_env_W": cab.ua_W_K * (t_amb - t_air), "m_fresh_kg_s": m_fresh,
+        "q_env_W": cab.ua_W_K * (t_amb - t_air) + cab.ua_trim_W_K * (t_amb - t_trim), "m_fresh_kg_s": m_fresh,
         "q_fresh_W": m_fresh * cab.cp_air_J_kgK * (t_amb - t_air),
         "q_air_trim_W": cab.h_at_W_K * (t_air - t_trim),
         "co2_gen_ppm_m3_s": n_occ * air.co2_gen_m3_s * 1e6,
@@ -140,7 +140,8 @@ def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
     dx[:, 3] = (f["q_cab_hvac_W"] + f["p_blow_W"] + f["q_occ_W"] + (1.0 - cab.beta_trim) * f["q_sol_W"]
                 + (cab.ua_W_K + f["m_fresh_kg_s"] * cab.cp_air_J_kgK) * (t_amb - t_air)
                 + cab.h_at_W_K * (t_trim - t_air)) / cab.c_air_J_K
-    dx[:, 4] = (cab.beta_trim * f["q_sol_W"] + cab.h_at_W_K * (t_air - t_trim)) / cab.c_trim_J_K
+    dx[:, 4] = (cab.beta_trim * f["q_sol_W"] + cab.h_at_W_K * (t_air - t_trim)
+                + cab.ua_trim_W_K * (t_amb - t_trim)) / cab.c_trim_J_K
     dx[:, 5] = (f["co2_gen_ppm_m3_s"] - f["m_fresh_kg_s"] / cab.rho_air_kg_m3 * (co2 - air.co2_amb_ppm)) / cab.volume_m3
     return dx
 

@@ -47,6 +47,6 @@ def test_every_source_is_cited_in_refs_bib():
     from openev import paths
 
     bib = (paths.PAPER / "refs.bib").read_text()
-    keys = set(params.table().source) - {"assumed"}
+    keys = set(params.table().source) - {"assumed", "reduced"}
     missing = [k for k in keys if "{" + k + "," not in bib]
     assert not missing, f"sources without a refs.bib entry: {missing}"

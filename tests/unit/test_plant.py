@@ -17,7 +17,7 @@ def test_cabin_and_co2_derivative_by_hand_with_hvac_off():
     q_sol = c.solar_aperture_m2 * 800.0
     d_air = (2 * c.q_occ_W + (1 - c.beta_trim) * q_sol + (c.ua_W_K + m * c.cp_air_J_kgK) * (308.15 - 318.0)
              + c.h_at_W_K * (325.0 - 318.0)) / c.c_air_J_K
-    d_trim = (c.beta_trim * q_sol + c.h_at_W_K * (318.0 - 325.0)) / c.c_trim_J_K
+    d_trim = (c.beta_trim * q_sol + c.h_at_W_K * (318.0 - 325.0) + c.ua_trim_W_K * (308.15 - 325.0)) / c.c_trim_J_K
     d_co2 = (2 * P.air.co2_gen_m3_s * 1e6 - m / c.rho_air_kg_m3 * (900.0 - P.air.co2_amb_ppm)) / c.volume_m3
     assert x1[3] - X[3] == pytest.approx(d_air)
     assert x1[4] - X[4] == pytest.approx(d_trim)
@@ -92,9 +92,14 @@ def test_parked_hot_soak_reaches_its_steady_state():
         x = plant.step(x, np.zeros((1, 5)), d, P, dt_s=20.0, check=False)
     c = P.cabin
     q = c.solar_aperture_m2 * 850.0
-    dT_air = q / (c.ua_W_K + c.m_inf_kg_s * c.cp_air_J_kgK)
-    assert x[0, 3] - 308.15 == pytest.approx(dT_air, rel=1e-3)
-    assert x[0, 4] - x[0, 3] == pytest.approx(c.beta_trim * q / c.h_at_W_K, rel=1e-3)
+    g_air = c.ua_W_K + c.m_inf_kg_s * c.cp_air_J_kgK
+    # steady excess temperatures over ambient: [air, trim] from the two nodal balances
+    a = np.array([[g_air + c.h_at_W_K, -c.h_at_W_K], [-c.h_at_W_K, c.h_at_W_K + c.ua_trim_W_K]])
+    dt_air, dt_trim = np.linalg.solve(a, [(1 - c.beta_trim) * q, c.beta_trim * q])
+    assert x[0, 3] - 308.15 == pytest.approx(dt_air, rel=1e-3)
+    assert x[0, 4] - 308.15 == pytest.approx(dt_trim, rel=1e-3)
+    # total gain leaves through the two envelope paths and the infiltration
+    assert g_air * dt_air + c.ua_trim_W_K * dt_trim == pytest.approx(q, rel=1e-9)
 
 
 def test_observe_capacity_weighted():
