@@ -15,7 +15,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: help setup lock data test unit gates bench reproduce notebooks paper clean
+.PHONY: help setup lock data test unit gates energyplus bench reproduce notebooks paper clean
 
 help:  ## list the targets
 	@grep -E '^[a-zA-Z_%./-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -52,6 +52,9 @@ test: $(STAMP) data  ## unit tests and the gate tests (what CI runs)
 
 gates: $(STAMP) data  ## run the 13 gates, one line each, and write results/gates.csv
 	$(PY) -m pytest tests/gates -q -m gate
+
+energyplus: $(STAMP) data  ## re-run EnergyPlus 25.2.0 on data/energyplus/cabin.idf, refresh data/energyplus/outputs.csv
+	$(PY) -m openev.energyplus
 
 bench: $(STAMP) data  ## benchmarks of the hot paths (plant step, ...), written to results/bench.csv
 	$(PY) -m openev.bench
