@@ -1,0 +1,51 @@
+import numpy as np
+import pytest
+
+from openev.mlp import MLP, Scaler, train
+
+
+def test_analytic_gradients_match_finite_differences():
+    rng = np.random.default_rng(3)
+    net = MLP((4, 7, 5, 3), seed=1)
+    z, t = rng.standard_normal((11, 4)), rng.standard_normal((11, 3))
+    w = np.array([1.0, 0.5, 2.0])
+    _, grads = net.loss_and_grads(z, t, w, l2_out=0.3)
+    h = 1e-6
+    for p, g in zip(net.params(), grads):
+        for idx in [tuple(rng.integers(0, s) for s in p.shape) for _ in range(6)]:
+            old = p[idx]
+            p[idx] = old + h
+            lp = net.loss_and_grads(z, t, w, l2_out=0.3)[0]
+            p[idx] = old - h
+            lm = net.loss_and_grads(z, t, w, l2_out=0.3)[0]
+            p[idx] = old
+            assert g[idx] == pytest.approx((lp - lm) / (2 * h), rel=1e-5, abs=1e-9)
+
+
+def test_training_is_seeded_and_learns_a_smooth_map(tmp_path):
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-2, 2, (2000, 2))
+    y = np.column_stack([np.sin(x[:, 0]) * x[:, 1], x[:, 0] ** 2])
+    sx, sy = Scaler.fit(x), Scaler.fit(y)
+    runs = []
+    for _ in range(2):
+        net = MLP((2, 32, 32, 2), seed=5)
+        hist = train(net, sx(x), sy(y), epochs=60, seed=7)
+        runs.append((net, hist))
+    assert runs[0][1]["val"] == runs[1][1]["val"]  # bit-identical from the same seeds
+    net, hist = runs[0]
+    # standardised MSE summed over the 2 outputs: > 98 % of the variance explained, held out
+    assert hist["best_val"] < 0.04
+    assert hist["best_val"] < 0.2 * hist["val"][0]
+    path = tmp_path / "m.npz"
+    digest = net.save(path)
+    assert len(digest) == 64
+    again = MLP.load(path)
+    np.testing.assert_array_equal(again.forward(sx(x[:5])), net.forward(sx(x[:5])))
+
+
+def test_bad_input_is_refused():
+    with pytest.raises(ValueError, match="sizes"):
+        MLP((3,))
+    with pytest.raises(ValueError, match="length"):
+        train(MLP((2, 3, 1)), np.zeros((5, 2)), np.zeros((4, 1)))
