@@ -72,8 +72,13 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return x, u, d
 
 
-def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
+def flows(x, u, d, p: PlantParams, closures: str = "plant") -> dict[str, np.ndarray]:
     """Every power and heat flow of one instant [W] (and the current [A]).
+
+    ``closures="nominal"`` replaces the plant's hard closures by the simple ones a designer
+    would start from (the nominal model of :mod:`openev.surrogates`): a constant COP at its
+    reference value and HVAC heat delivered as requested, without approach-temperature
+    saturation.  Charge, CO2 and electrical power are unaffected.
 
     Signs: ``q_cab_hvac_W`` and ``q_batt_hvac_W`` are heat *into* the cabin air and the
     battery surface (negative when cooling); ``q_hp_amb_W`` is heat the refrigerant
@@ -87,7 +92,12 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
     # heat pump: one capacity, split by s_batt, saturated by the approach temperatures
     cooling = t_amb >= hp.t_mode_switch_K
     p_comp = u_comp * np.where(cooling, hp.p_comp_max_W, hp.p_heat_max_W)
-    cop = heatpump.cop(t_amb, hp)
+    if closures == "plant":
+        cop = heatpump.cop(t_amb, hp)
+    elif closures == "nominal":
+        cop = np.where(cooling, hp.cop_cool_ref, hp.cop_heat_ref)
+    else:
+        raise ValueError(f"closures must be 'plant' or 'nominal', got {closures!r}")
     q_avail = cop * p_comp
     m_blow = u_blow * hp.m_blow_max_kg_s
     t_mix = f_fresh * t_amb + (1.0 - f_fresh) * t_air
@@ -95,8 +105,12 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
     g_loop = u_pump * hp.g_loop_max_W_K
     q_bat_max = g_loop * np.where(cooling, t_surf - hp.t_chiller_min_K, hp.t_coolant_max_K - t_surf)
     sign = np.where(cooling, -1.0, 1.0)
-    q_cab = sign * heatpump.saturate((1.0 - s_batt) * q_avail * hp.eta_cab, q_cab_max)
-    q_bat = sign * heatpump.saturate(s_batt * q_avail * hp.eta_batt, q_bat_max)
+    if closures == "plant":
+        q_cab = sign * heatpump.saturate((1.0 - s_batt) * q_avail * hp.eta_cab, q_cab_max)
+        q_bat = sign * heatpump.saturate(s_batt * q_avail * hp.eta_batt, q_bat_max)
+    else:
+        q_cab = sign * (1.0 - s_batt) * q_avail * hp.eta_cab
+        q_bat = sign * s_batt * q_avail * hp.eta_batt
     p_blow = hp.p_blow_max_W * u_blow ** 3
     p_pump = hp.p_pump_max_W * u_pump ** 3
     p_hvac = p_comp + p_blow + p_pump
@@ -146,7 +160,8 @@ def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
     return dx
 
 
-def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_flows: bool = False):
+def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_flows: bool = False,
+         closures: str = "plant"):
     """Advance the plant by ``dt_s`` (explicit Euler) under held ``u`` and ``d``.
 
     Returns ``x_next`` (and the flows of the step if ``with_flows``).  ``check=False``
@@ -154,7 +169,7 @@ def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_f
     """
     if check:
         x, u, d = validate(x, u, d)
-    f = flows(x, u, d, p)
+    f = flows(x, u, d, p, closures)
     x_next = x + dt_s * derivatives(x, f, d, p)
     np.clip(x_next[:, 0], 0.0, 1.0, out=x_next[:, 0])
     return (x_next, f) if with_flows else x_next
