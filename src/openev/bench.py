@@ -57,12 +57,33 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
     return rows
 
 
+def prediction_throughput(batches=(64, 1024), min_time_s: float = 0.5) -> list[dict]:
+    """One-control-step predictions per second of each prediction model (committed weights)."""
+    from . import surrogate_train
+
+    p = PlantParams()
+    try:
+        models = surrogate_train.load_all(p)
+    except FileNotFoundError as e:
+        print(f"skipping prediction models: {e}")
+        return []
+    rows = []
+    for b in batches:
+        ds = surrogate_train.generate("id", b, 1, seed=0, params=p)
+        x, u, d, _ = ds.pairs()
+        for name, m in models.items():
+            s = _time(lambda: m.predict(x, u, d), min_time_s)
+            rows.append({"benchmark": f"predict {name}", "batch": b, "seconds_per_call": s,
+                         "state_steps_per_s": b / s})
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="shorter timing loops")
     args = ap.parse_args(argv)
     t_min = 0.2 if args.quick else 1.0
-    rows = plant_step_throughput(min_time_s=t_min)
+    rows = plant_step_throughput(min_time_s=t_min) + prediction_throughput(min_time_s=t_min)
     df = pd.DataFrame(rows)
     df["machine"] = f"{platform.processor() or platform.machine()} x{os.cpu_count()}"
     paths.RESULTS.mkdir(exist_ok=True)

@@ -39,12 +39,19 @@ class Scaler:
 
 @dataclass
 class MLP:
-    """``sizes = (n_in, h1, ..., n_out)``; weights initialised (Glorot-uniform) from ``seed``."""
+    """``sizes = (n_in, h1, ..., n_out)``; weights initialised (Glorot-uniform) from ``seed``.
+
+    ``skip=True`` adds a linear path from the inputs to the outputs (initialised at zero):
+    far outside the training data the network then extrapolates linearly instead of
+    flattening with its saturated tanh units.
+    """
 
     sizes: tuple[int, ...]
     seed: int = 0
     weights: list[np.ndarray] = field(default_factory=list)
     biases: list[np.ndarray] = field(default_factory=list)
+    skip: bool = False
+    skip_w: np.ndarray | None = None
 
     def __post_init__(self):
         if len(self.sizes) < 2 or min(self.sizes) < 1:
@@ -55,13 +62,16 @@ class MLP:
                 lim = np.sqrt(6.0 / (a + b))
                 self.weights.append(rng.uniform(-lim, lim, (a, b)))
                 self.biases.append(np.zeros(b))
+        if self.skip and self.skip_w is None:
+            self.skip_w = np.zeros((self.sizes[0], self.sizes[-1]))
 
     @property
     def n_params(self) -> int:
-        return int(sum(w.size + b.size for w, b in zip(self.weights, self.biases)))
+        return int(sum(p.size for p in self.params()))
 
     def params(self) -> list[np.ndarray]:
-        return [p for pair in zip(self.weights, self.biases) for p in pair]
+        out = [p for pair in zip(self.weights, self.biases) for p in pair]
+        return out + [self.skip_w] if self.skip else out
 
     def forward(self, z: np.ndarray, cache: bool = False):
         acts = [z]
@@ -72,7 +82,21 @@ class MLP:
             if i < last:
                 h = np.tanh(h)
             acts.append(h)
+        if self.skip:
+            h = h + z @ self.skip_w
         return (h, acts) if cache else h
+
+    def backward(self, acts: list[np.ndarray], g: np.ndarray) -> list[np.ndarray]:
+        """Gradients of a loss w.r.t. :meth:`params`, given ``g = dloss/doutput``."""
+        grads_w, grads_b = [None] * len(self.weights), [None] * len(self.weights)
+        g_out = g
+        for i in range(len(self.weights) - 1, -1, -1):
+            grads_w[i] = acts[i].T @ g
+            grads_b[i] = g.sum(axis=0)
+            if i > 0:
+                g = (g @ self.weights[i].T) * (1.0 - acts[i] ** 2)
+        out = [p for pair in zip(grads_w, grads_b) for p in pair]
+        return out + [acts[0].T @ g_out] if self.skip else out
 
     def loss_and_grads(self, z: np.ndarray, target: np.ndarray, weight: np.ndarray | None = None,
                        l2_out: float = 0.0) -> tuple[float, list[np.ndarray]]:
@@ -83,18 +107,20 @@ class MLP:
         err = y - target
         loss = float(((err ** 2) * w).sum() / n + l2_out * (y ** 2).sum() / n)
         g = (2.0 * err * w + 2.0 * l2_out * y) / n
-        grads_w, grads_b = [None] * len(self.weights), [None] * len(self.weights)
-        for i in range(len(self.weights) - 1, -1, -1):
-            grads_w[i] = acts[i].T @ g
-            grads_b[i] = g.sum(axis=0)
-            if i > 0:
-                g = (g @ self.weights[i].T) * (1.0 - acts[i] ** 2)
-        return loss, [p for pair in zip(grads_w, grads_b) for p in pair]
+        return loss, self.backward(acts, g)
+
+    def head_loss_and_grads(self, z: np.ndarray, head, rows: np.ndarray) -> tuple[float, list[np.ndarray]]:
+        """Loss of a structured output ``head(y, rows) -> (loss, dloss/dy)`` and its gradients."""
+        y, acts = self.forward(z, cache=True)
+        loss, g = head(y, rows)
+        return float(loss), self.backward(acts, g)
 
     # ------------------------------------------------------------------ persistence
     def to_bytes(self) -> bytes:
         buf = io.BytesIO()
         arrays = {f"w{i}": w for i, w in enumerate(self.weights)} | {f"b{i}": b for i, b in enumerate(self.biases)}
+        if self.skip:
+            arrays["skip_w"] = self.skip_w
         np.savez(buf, sizes=np.array(self.sizes), seed=np.array(self.seed), **arrays)
         return buf.getvalue()
 
@@ -109,8 +135,14 @@ class MLP:
     def load(cls, path: Path) -> "MLP":
         with np.load(path) as f:
             n = len(f["sizes"]) - 1
+            skip = "skip_w" in f.files
             return cls(tuple(int(s) for s in f["sizes"]), int(f["seed"]),
-                       [f[f"w{i}"] for i in range(n)], [f[f"b{i}"] for i in range(n)])
+                       [f[f"w{i}"] for i in range(n)], [f[f"b{i}"] for i in range(n)],
+                       skip, f["skip_w"] if skip else None)
+
+    @classmethod
+    def from_bytes(cls, data: bytes) -> "MLP":
+        return cls.load(io.BytesIO(data))
 
 
 @dataclass
@@ -139,10 +171,13 @@ class Adam:
 
 def train(net: MLP, z: np.ndarray, target: np.ndarray, *, val_fraction: float = 0.2, epochs: int = 200,
           batch: int = 256, lr: float = 3e-3, patience: int = 20, weight=None, l2_out: float = 0.0,
-          seed: int = 0, progress=None) -> dict:
+          seed: int = 0, progress=None, head=None) -> dict:
     """Mini-batch Adam with early stopping on a held-out validation split (rows chosen from ``seed``).
 
-    Restores the weights of the best validation epoch and returns the loss history.
+    ``head(y, rows) -> (loss, dloss/dy)`` replaces the weighted MSE against ``target``
+    by a structured loss of the outputs (``rows`` index the samples of the batch; the
+    target array is then only used for its length).  Restores the weights of the best
+    validation epoch and returns the loss history.
     """
     if len(z) != len(target):
         raise ValueError(f"inputs and targets differ in length: {len(z)} vs {len(target)}")
@@ -153,16 +188,21 @@ def train(net: MLP, z: np.ndarray, target: np.ndarray, *, val_fraction: float = 
     n_val = max(1, int(round(val_fraction * len(z))))
     val, tr = idx[:n_val], idx[n_val:]
     opt = Adam(lr=lr)
+
+    def lossf(rows):
+        if head is not None:
+            return net.head_loss_and_grads(z[rows], head, rows)
+        return net.loss_and_grads(z[rows], target[rows], weight, l2_out)
+
     best, best_params, since = np.inf, [p.copy() for p in net.params()], 0
     hist = {"train": [], "val": []}
     for epoch in range(epochs):
         order = tr[rng.permutation(len(tr))]
         for s in range(0, len(order), batch):
             j = order[s:s + batch]
-            _, grads = net.loss_and_grads(z[j], target[j], weight, l2_out)
+            _, grads = lossf(j)
             opt.step(net.params(), grads)
-        tl = net.loss_and_grads(z[tr], target[tr], weight, l2_out)[0]
-        vl = net.loss_and_grads(z[val], target[val], weight, l2_out)[0]
+        tl, vl = lossf(tr)[0], lossf(val)[0]
         hist["train"].append(tl)
         hist["val"].append(vl)
         if progress is not None:

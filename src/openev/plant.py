@@ -77,8 +77,9 @@ def flows(x, u, d, p: PlantParams, closures: str = "plant") -> dict[str, np.ndar
 
     ``closures="nominal"`` replaces the plant's hard closures by the simple ones a designer
     would start from (the nominal model of :mod:`openev.surrogates`): a constant COP at its
-    reference value and HVAC heat delivered as requested, without approach-temperature
-    saturation.  Charge, CO2 and electrical power are unaffected.
+    reference value and an ideal approach-temperature limit (HVAC heat delivered as
+    requested up to the limit, ``min`` instead of the plant's smooth ``tanh`` roll-off).
+    Charge, CO2 and electrical power are unaffected.
 
     Signs: ``q_cab_hvac_W`` and ``q_batt_hvac_W`` are heat *into* the cabin air and the
     battery surface (negative when cooling); ``q_hp_amb_W`` is heat the refrigerant
@@ -109,8 +110,8 @@ def flows(x, u, d, p: PlantParams, closures: str = "plant") -> dict[str, np.ndar
         q_cab = sign * heatpump.saturate((1.0 - s_batt) * q_avail * hp.eta_cab, q_cab_max)
         q_bat = sign * heatpump.saturate(s_batt * q_avail * hp.eta_batt, q_bat_max)
     else:
-        q_cab = sign * (1.0 - s_batt) * q_avail * hp.eta_cab
-        q_bat = sign * s_batt * q_avail * hp.eta_batt
+        q_cab = sign * np.clip((1.0 - s_batt) * q_avail * hp.eta_cab, 0.0, np.maximum(q_cab_max, 0.0))
+        q_bat = sign * np.clip(s_batt * q_avail * hp.eta_batt, 0.0, np.maximum(q_bat_max, 0.0))
     p_blow = hp.p_blow_max_W * u_blow ** 3
     p_pump = hp.p_pump_max_W * u_pump ** 3
     p_hvac = p_comp + p_blow + p_pump

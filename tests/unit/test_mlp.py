@@ -49,3 +49,24 @@ def test_bad_input_is_refused():
         MLP((3,))
     with pytest.raises(ValueError, match="length"):
         train(MLP((2, 3, 1)), np.zeros((5, 2)), np.zeros((4, 1)))
+
+
+def test_structured_sciml_loss_gradients_match_finite_differences():
+    from openev.surrogate_train import sciml_head
+
+    rng = np.random.default_rng(4)
+    net = MLP((5, 6, 6), seed=2, skip=True)
+    net.skip_w += 0.1 * rng.standard_normal(net.skip_w.shape)
+    z, t, e = rng.standard_normal((9, 5)), rng.standard_normal((9, 4)), rng.standard_normal((9, 4))
+    head, rows = sciml_head(t, e, 0.2), np.arange(9)
+    _, grads = net.head_loss_and_grads(z, head, rows)
+    h = 1e-6
+    for p, g in zip(net.params(), grads):
+        for idx in [tuple(rng.integers(0, s) for s in p.shape) for _ in range(5)]:
+            old = p[idx]
+            p[idx] = old + h
+            lp = net.head_loss_and_grads(z, head, rows)[0]
+            p[idx] = old - h
+            lm = net.head_loss_and_grads(z, head, rows)[0]
+            p[idx] = old
+            assert g[idx] == pytest.approx((lp - lm) / (2 * h), rel=1e-5, abs=1e-9)

@@ -1,13 +1,21 @@
 import numpy as np
 import pytest
 
-from openev import plant, surrogates
+from openev import plant, surrogate_train as st, surrogates
+from openev.mlp import MLP, Scaler
 from openev.params import PlantParams
 
 P = PlantParams()
 X = np.array([[0.8, 305.0, 303.0, 318.0, 325.0, 900.0], [0.5, 290.0, 290.0, 268.0, 268.0, 700.0]])
 U = np.array([[0.9, 0.8, 0.7, 0.3, 0.4], [0.6, 0.5, 0.2, 0.5, 0.2]])
 D = np.array([[15e3, 308.15, 800.0, 2.0], [5e3, 263.15, 100.0, 1.0]])
+
+
+@pytest.fixture(scope="module")
+def small():
+    """A small data set and quickly trained models (the committed ones are scored by G08)."""
+    ds = st.generate("id", 24, 30, seed=3)
+    return ds
 
 
 def test_oracle_is_the_plant_over_one_control_step():
@@ -18,12 +26,115 @@ def test_oracle_is_the_plant_over_one_control_step():
     assert isinstance(surrogates.Oracle(P), surrogates.PredictionModel)
 
 
-def test_nominal_keeps_charge_and_co2_but_not_the_hvac_closure():
-    o, n = surrogates.Oracle(P).predict(X, U, D), surrogates.Nominal(P).predict(X, U, D)
-    np.testing.assert_array_equal(n[:, 5], o[:, 5])  # the CO2 balance does not involve the closures
-    # SOC only through R0(T_core): the closures move the pack temperature a little in 10 s
-    np.testing.assert_allclose(n[:, 0], o[:, 0], rtol=1e-9, atol=0)
-    assert np.abs(n[:, 1:3] - o[:, 1:3]).max() > 0
-    assert np.abs(n[:, 3] - o[:, 3]).max() > 1e-3  # the cabin does
+def test_fused_nominal_is_the_plant_with_nominal_closures():
+    x = X.copy()
+    for _ in range(surrogates.SUBSTEPS):
+        x = plant.step(x, U, D, P, closures="nominal")
+    fine = surrogates.Nominal(P, substeps=surrogates.SUBSTEPS).predict(X, U, D)
+    np.testing.assert_allclose(fine, x, rtol=1e-13, atol=0)
+    coarse = surrogates.Nominal(P).predict(X, U, D)  # 2 x 5 s: same CO2, SOC to ~1e-9
+    np.testing.assert_allclose(coarse[:, 5], x[:, 5], rtol=1e-13)
+    np.testing.assert_allclose(coarse[:, 0], x[:, 0], rtol=1e-8)
+    assert np.abs(coarse[:, 1:5] - x[:, 1:5]).max() < 0.05
+
+
+def test_nominal_closures_differ_from_the_plant_only_in_the_hvac():
+    o, n = surrogates.Oracle(P).predict(X, U, D), surrogates.Nominal(P, substeps=10).predict(X, U, D)
+    np.testing.assert_allclose(n[:, 5], o[:, 5], rtol=1e-13)  # CO2 does not involve the closures
+    np.testing.assert_allclose(n[:, 0], o[:, 0], rtol=1e-9)  # SOC only through R0(T_core)
+    assert np.abs(n[:, 3] - o[:, 3]).max() > 1e-3
     with pytest.raises(ValueError, match="closures"):
         plant.step(X, U, D, P, closures="magic")
+
+
+def test_charge_weights_count_every_plant_step_and_are_exact_for_linear_currents():
+    for n in (1, 2, 3, 5, 10):
+        w = surrogates.charge_weights(n)
+        assert w.sum() == pytest.approx(surrogates.SUBSTEPS)
+        dt = 10.0 / n
+        t_sub = np.arange(n) * dt
+        if n > 1:  # a current linear in time is integrated exactly
+            assert w @ (2.0 + 0.3 * t_sub) == pytest.approx(np.sum(2.0 + 0.3 * np.arange(10.0)))
+
+
+def _sciml(ds, seed=0):
+    x, u, d, xn = ds.pairs()
+    nom = surrogates.Nominal(P, cop_coeffs=(2.5, -0.05, 2.8, 0.02))
+    net = MLP((15, 8, 6), seed=seed, skip=True)
+    for w in net.weights:
+        w += 0.5  # a non-trivial (untrained) correction
+    z = surrogates.features(x, u, d)
+    return surrogates.SciML(nom, net, Scaler.fit(z), Scaler(np.zeros(4), np.ones(4))), nom
+
+
+def test_sciml_leaves_soc_and_co2_to_the_nominal_balances(small):
+    m, nom = _sciml(small)
+    x0, u, d, _ = small.windows(20)
+    xs = surrogates.rollout(m, x0, u, d)
+    for k in range(20):  # every step: SOC and CO2 are the nominal law applied to the model's own state
+        law = nom.predict(xs[:, k], u[:, k], d[:, k])
+        np.testing.assert_array_equal(xs[:, k + 1, [0, 5]], law[:, [0, 5]])
+    assert np.abs(xs[:, 1:, 1:5] - rollout_nominal(nom, x0, u, d)[:, 1:, 1:5]).max() > 1e-3
+    pen = surrogates.physics_penalties(xs, u, d, P)
+    assert pen == {"co2_below_ambient": 0.0, "soc_wrong_sign": 0.0}
+
+
+def rollout_nominal(nom, x0, u, d):
+    return surrogates.rollout(nom, x0, u, d)
+
+
+def test_physics_penalties_catch_violations():
+    xs = np.tile(X[:1, None], (1, 3, 1))
+    xs[0, 2, 5] = 300.0  # CO2 120 ppm below ambient
+    xs[0, 2, 0] += 1e-3  # SOC rising while the pack discharges
+    pen = surrogates.physics_penalties(xs, np.tile(U[:1, None], (1, 2, 1)), np.tile(D[:1, None], (1, 2, 1)), P)
+    assert pen["co2_below_ambient"] == pytest.approx(120.0 ** 2 / 2)
+    assert pen["soc_wrong_sign"] == pytest.approx(1e-6 / 2)
+
+
+def test_koopman_recovers_a_linear_system_exactly():
+    rng = np.random.default_rng(0)
+    x = np.column_stack([rng.uniform(0.3, 0.9, 400), rng.uniform(280, 320, (400, 4)), rng.uniform(500, 2000, 400)])
+    u, d = rng.uniform(0, 1, (400, 5)), rng.uniform(0, 1, (400, 4)) * [1e4, 30, 800, 4] + [0, 270, 0, 0]
+    A = np.eye(6) * 0.95
+    xn = x @ A.T + 0.01 * u @ rng.standard_normal((5, 6)) + 0.001 * d @ rng.standard_normal((4, 6))
+    dct = surrogates.Dictionary("poly", 2, Scaler.fit(x))
+    m = surrogates.Koopman.fit(dct, Scaler.fit(d), False, x, u, d, xn, ridge=1e-12)
+    np.testing.assert_allclose(m.predict(x[:50], u[:50], d[:50]), xn[:50], rtol=1e-7)
+    with pytest.raises(ValueError, match="family"):
+        surrogates.Dictionary("fourier", 3, Scaler.fit(x))
+
+
+def test_models_round_trip_through_their_files(small, tmp_path):
+    x, u, d, xn = small.pairs()
+    z = surrogates.features(x, u, d)
+    models = [surrogates.BlackBox(MLP((15, 8, 6), seed=2, skip=True), Scaler.fit(z), Scaler.fit(xn - x)),
+              _sciml(small)[0],
+              surrogates.Koopman.fit(surrogates.Dictionary("rbf", 5, Scaler.fit(x), Scaler.fit(x)(x[:5])),
+                                     Scaler.fit(d), True, x, u, d, xn)]
+    for m in models:
+        digest = surrogates.save(m, tmp_path)
+        again = surrogates.load(tmp_path / next(iter(digest)), P)
+        np.testing.assert_array_equal(again.predict(x[:7], u[:7], d[:7]), m.predict(x[:7], u[:7], d[:7]))
+    with pytest.raises(TypeError, match="no learned"):
+        surrogates.save(surrogates.Nominal(P), tmp_path)
+
+
+def test_data_generation_is_seeded_and_checked():
+    a, b = st.generate("ood", 4, 6, seed=9), st.generate("ood", 4, 6, seed=9)
+    np.testing.assert_array_equal(a.x, b.x)
+    assert (a.d[:, :, 1] > 308.0).all()  # out of distribution is hot
+    with pytest.raises(ValueError, match="dist"):
+        st.generate("arctic", 2, 2, seed=0)
+
+
+def test_load_all_refuses_tampered_weights(tmp_path):
+    import shutil
+
+    shutil.copytree(st.MODELS_DIR, tmp_path / "m")
+    models = st.load_all(P, tmp_path / "m")
+    assert list(models) == ["nominal", "blackbox", "koopman", "sciml", "oracle"]
+    with open(tmp_path / "m" / "sciml.npz", "ab") as f:
+        f.write(b"x")
+    with pytest.raises(ValueError, match="sha256"):
+        st.load_all(P, tmp_path / "m")

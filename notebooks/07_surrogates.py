@@ -1,0 +1,117 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 07 — Prediction models: nominal, black-box, Koopman, Sci-ML, oracle
+# Training data come from exciting the true plant (open-loop APRBS and randomised closed-loop
+# thermostats) in distribution (0-32 degC, UDDS/HWFET); the test out of distribution is
+# hotter (36-45 degC, strong sun) with the aggressive US06 cycle. Every model is scored on
+# 40-step (400 s) open-loop rollouts.  Trained weights: `results/models/` (sha256 in its
+# `MANIFEST.json`).
+#
+# Outputs: `results/tables/tab08_surrogates.{csv,tex}`, `results/tables/tab08b_koopman_search.{csv,tex}`,
+# `results/figures/fig07_surrogates.{pdf,png}`, `results/values/surrogates.tex`, `results/models/*`.
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from openev import plant, report, surrogate_train as st, surrogates
+from openev.params import PlantParams
+from openev.units import k_to_c
+
+P = PlantParams()
+run = st.train_all(params=P)
+models = st.load_all(P)  # reload from disk: what the MPC and the gate use
+sets = run["sets"]
+pd.Series(run["timing"]).round(1)
+
+# %% [markdown]
+# ## Koopman dictionary search (selected on in-distribution validation rollouts)
+
+# %%
+search = run["koopman_search"]
+report.save_table(search, "tab08b_koopman_search", formats={"val_rmse_norm": ".3f"},
+                  tex_columns={"family": "dictionary", "size": "size", "bilinear": "bilinear",
+                               "n_lift": "lifted dim.", "val_rmse_norm": "val. RMSE (norm.)"})
+search
+
+# %% [markdown]
+# ## 40-step rollouts in and out of distribution
+
+# %%
+ev = st.evaluate(models, sets, P)
+cols = ["split", "model", "rmse_soc", "rmse_t_batt_K", "rmse_t_cab_K", "rmse_co2_ppm", "overall",
+        "soc_vs_law_rel", "co2_vs_law_rel", "co2_below_ambient", "soc_wrong_sign"]
+disp = ev[cols[:7]].copy()
+disp["rmse_soc"] = disp["rmse_soc"] * 100  # percentage points
+report.save_table(ev[cols], "tab08_surrogates", display=disp,
+                  formats={"rmse_soc": ".2g", "rmse_t_batt_K": ".3f", "rmse_t_cab_K": ".3f",
+                           "rmse_co2_ppm": ".3g", "overall": ".4f"},
+                  tex_columns={"split": "test", "model": "model", "rmse_soc": "SOC [pp]",
+                               "rmse_t_batt_K": "$T_{batt}$ [K]", "rmse_t_cab_K": "$T_{cab}$ [K]",
+                               "rmse_co2_ppm": "CO$_2$ [ppm]", "overall": "overall (norm.)"})
+ev[cols]
+
+# %% [markdown]
+# ## Rollouts of one out-of-distribution window
+
+# %%
+x0, u, d, xt = sets["test_ood"].windows()
+j = int(np.argmax(np.abs(xt[:, -1, 3] - xt[:, 0, 3])))  # the window with the largest cabin swing
+t = np.arange(st.HORIZON + 1) * 10 / 60
+fig, axes = plt.subplots(1, 4, figsize=(16, 3.4))
+truth = plant.observe(xt[j], P)
+styles = {"nominal": ("C7", "--"), "blackbox": ("C1", "-"), "koopman": ("C2", "-"), "sciml": ("C0", "-"),
+          "oracle": ("k", ":")}
+for name, m in models.items():
+    y = plant.observe(surrogates.rollout(m, x0[j:j + 1], u[j:j + 1], d[j:j + 1])[0], P)
+    c, ls = styles[name]
+    for k, ax in enumerate(axes):
+        yk = k_to_c(y[:, k]) if k in (1, 2) else y[:, k]
+        ax.plot(t, yk, color=c, ls=ls, label=name)
+for k, (ax, lab) in enumerate(zip(axes, ["SOC [-]", r"$T_{batt}$ [$^\circ$C]", r"$T_{cab}$ [$^\circ$C]",
+                                          "CO$_2$ [ppm]"])):
+    yk = k_to_c(truth[:, k]) if k in (1, 2) else truth[:, k]
+    ax.plot(t, yk, "k.", ms=3, label="plant")
+    ax.set(xlabel="time [min]", ylabel=lab)
+    ax.grid(alpha=0.3)
+axes[0].legend(fontsize=7)
+fig.suptitle(f"40-step open-loop rollout, out of distribution "
+             f"(ambient {k_to_c(d[j, 0, 1]):.0f} $^\\circ$C, US06)", fontsize=10)
+fig.tight_layout()
+report.save_figure(fig, "fig07_surrogates")
+
+# %%
+o = ev[ev.split == "ood"].set_index("model")
+i = ev[ev.split == "id"].set_index("model")
+ratio = lambda a, s: o.loc[a, s] / o.loc["sciml", s]  # noqa: E731
+report.write_values("surrogates", {
+    "SurTrainPairs": (int(np.prod(sets["train"].u.shape[:2])), "d"),
+    "SurTrainSeconds": (run["timing"]["total_s"], ".0f"),
+    "SurHorizon": (st.HORIZON, "d"),
+    "SurOodSciml": (o.loc["sciml", "overall"], ".3f"),
+    "SurOodBlackbox": (o.loc["blackbox", "overall"], ".3f"),
+    "SurOodKoopman": (o.loc["koopman", "overall"], ".3f"),
+    "SurOodNominal": (o.loc["nominal", "overall"], ".3f"),
+    "SurIdSciml": (i.loc["sciml", "overall"], ".4f"),
+    "SurIdBlackbox": (i.loc["blackbox", "overall"], ".3f"),
+    "SurIdKoopman": (i.loc["koopman", "overall"], ".3f"),
+    "SurOodTbattSciml": (o.loc["sciml", "rmse_t_batt_K"], ".3f"),
+    "SurOodTcabSciml": (o.loc["sciml", "rmse_t_cab_K"], ".3f"),
+    "SurOodTbattRatioBlackbox": (ratio("blackbox", "rmse_t_batt_K"), ".1f"),
+    "SurOodTcabRatioBlackbox": (ratio("blackbox", "rmse_t_cab_K"), ".1f"),
+    "SurOodTbattRatioKoopman": (ratio("koopman", "rmse_t_batt_K"), ".1f"),
+    "SurOodTcabRatioKoopman": (ratio("koopman", "rmse_t_cab_K"), ".1f"),
+    "SurKoopmanBest": models["koopman"].label,
+    "SurCopCool": (models["sciml"].nominal.cop_coeffs[0], ".2f"),
+    "SurCopCoolSlope": (models["sciml"].nominal.cop_coeffs[1], ".3f"),
+})

@@ -1,0 +1,44 @@
+"""G08 surrogate: out of distribution (36-45 degC, US06), the committed Sci-ML model's CO2 and
+SOC rollouts obey the nominal conservation laws exactly (<= 1e-9 relative) and its 40-step
+rollout RMSE beats black-box and Koopman on every observed state."""
+
+import numpy as np
+import pytest
+
+from openev import plant, surrogate_train as st
+from openev.params import PlantParams
+
+CLAIM = "Sci-ML exact on CO2/SOC and better than black-box and Koopman on every state (OOD, 40 steps)"
+TOL_REL = 1e-9
+P = PlantParams()
+
+
+@pytest.fixture(scope="module")
+def scores():
+    models = st.load_all(P)  # the committed weights, sha256-checked
+    sets = {"train": st.generate("id", 384, 120, st.SEED, P), "test_id": st.generate("id", 8, 40, st.SEED + 2, P),
+            "test_ood": st.generate("ood", 64, 120, st.SEED + 3, P)}
+    ev = st.evaluate({k: models[k] for k in ("blackbox", "koopman", "sciml")}, sets, P)
+    return ev[ev.split == "ood"].set_index("model")
+
+
+def test_sciml_is_exact_on_the_conserved_quantities(gate, scores):
+    s = scores.loc["sciml"]
+    worst = max(s["soc_vs_law_rel"], s["co2_vs_law_rel"])
+    ok = gate("G08", "Sci-ML SOC/CO2 vs nominal charge and CO2 balances, max relative", CLAIM,
+              f"SOC {s['soc_vs_law_rel']:.1e}, CO2 {s['co2_vs_law_rel']:.1e} (vs plant: SOC "
+              f"{s['soc_vs_plant_rel']:.1e}, CO2 {s['co2_vs_plant_rel']:.1e})", f"<= {TOL_REL:g}", worst <= TOL_REL)
+    assert ok
+
+
+def test_sciml_beats_blackbox_and_koopman_on_every_state(gate, scores):
+    cols = [f"rmse_{n}" for n in plant.OBSERVED]
+    margins = {c: min(scores.loc[m, c] for m in ("blackbox", "koopman")) / max(scores.loc["sciml", c], 1e-300)
+               for c in cols}
+    worst = min(margins, key=margins.get)
+    detail = ", ".join(f"{c.removeprefix('rmse_')} x{margins[c]:.3g}" for c in cols)
+    ok = gate("G08", "OOD 40-step RMSE: best baseline / Sci-ML, worst state", CLAIM,
+              f"{detail}; overall {scores.loc['sciml', 'overall']:.4f} vs {scores.loc['blackbox', 'overall']:.3f} "
+              f"(black-box), {scores.loc['koopman', 'overall']:.3f} (Koopman)", "> 1 on every state",
+              all(v > 1.0 for v in margins.values()))
+    assert ok, f"worst {worst}"
