@@ -15,7 +15,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: help setup lock data test unit gates energyplus bench reproduce notebooks paper clean
+.PHONY: help setup lock data test unit gates energyplus bench reproduce notebooks experiments paper clean
 
 help:  ## list the targets
 	@grep -E '^[a-zA-Z_%./-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -71,6 +71,18 @@ $(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
 	@mkdir -p $(NB_STAMPS)
 	$(VENV)/bin/openev notebook $<
 	@touch $@
+
+# closed-loop experiments: cached runs (.cache/runs) -> results/runs/<experiment>.csv; they
+# need the trained prediction models of notebook 07, and notebooks 09-11 read them
+RUNS := results/runs/main.csv results/runs/ablation.csv results/runs/sensitivity.csv
+results/runs/%.csv: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
+	$(VENV)/bin/openev reproduce $*
+
+$(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv
+$(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
+$(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
+
+experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
 
 notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)
 

@@ -78,12 +78,60 @@ def prediction_throughput(batches=(64, 1024), min_time_s: float = 0.5) -> list[d
     return rows
 
 
+class _Timed:
+    """Wraps a controller and records the wall time of every ``act``."""
+
+    def __init__(self, ctrl):
+        self.ctrl, self.times = ctrl, []
+        self.name = ctrl.name
+
+    def reset(self, scenario, seed):
+        self.ctrl.reset(scenario, seed)
+
+    def act(self, obs, forecast):
+        t0 = time.perf_counter()
+        u = self.ctrl.act(obs, forecast)
+        self.times.append(time.perf_counter() - t0)
+        return u
+
+
+def mpc_decision_times(scenario_key: str = "E", cycles=("us06",), names=None) -> list[dict]:
+    """Decision time per control step of the shielded CEM-MPC with each prediction model.
+
+    Runs the paper's MPC configuration closed loop over ``cycles`` of scenario
+    ``scenario_key`` (US06 at 42 degC: 60 decisions) and reports the median and p99 of the
+    time ``act`` takes, and their ratio to the 10 s control step (BOPTEST's time ratio).
+    """
+    import dataclasses
+
+    from . import controllers, episode, scenarios, surrogate_train
+
+    try:
+        models = surrogate_train.load_all(PlantParams())
+    except FileNotFoundError as e:
+        print(f"skipping MPC timing: {e}")
+        return []
+    sc = dataclasses.replace(scenarios.get(scenario_key), cycles=tuple(cycles))
+    cfg = controllers.MPCConfig()
+    rows = []
+    for name in names or list(models):
+        ctrl = _Timed(controllers.CEMMPC(models[name], cfg))
+        episode.run_episode(sc, ctrl, 0, forecaster=controllers.Forecaster(horizon=cfg.horizon))
+        t = np.array(ctrl.times[1:])  # the first decision runs more iterations (cold start)
+        rows.append({"benchmark": f"MPC decision {name}", "batch": cfg.samples,
+                     "seconds_per_call": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
+                     "time_ratio": float(np.median(t)) / episode.CONTROL_DT_S,
+                     "config": f"H={cfg.horizon} N={cfg.samples} elites={cfg.elites} iters={cfg.iterations}"})
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="shorter timing loops")
     args = ap.parse_args(argv)
     t_min = 0.2 if args.quick else 1.0
     rows = plant_step_throughput(min_time_s=t_min) + prediction_throughput(min_time_s=t_min)
+    rows += mpc_decision_times(names=["sciml", "nominal"] if args.quick else None)
     df = pd.DataFrame(rows)
     df["machine"] = f"{platform.processor() or platform.machine()} x{os.cpu_count()}"
     paths.RESULTS.mkdir(exist_ok=True)

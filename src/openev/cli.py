@@ -34,6 +34,26 @@ def _cmd_params(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from . import experiments
+
+    run = experiments.Run("cli", args.scenario, args.controller, args.model if args.controller == "mpc" else "",
+                          args.variant, args.seed)
+    res = experiments.execute(run, args.trajectory_dir)
+    for k in ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct", "aging_h", "violation_s",
+              "shield_pct"):
+        print(f"{k:>14s}  {res[k]:.6g}")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from . import experiments
+
+    for name, path in experiments.reproduce(args.experiments, args.jobs).items():
+        print(f"{name}: {path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="openev", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -42,6 +62,18 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("notebook", help="execute jupytext notebooks headlessly")
     p.add_argument("paths", nargs="+")
     p.set_defaults(func=_cmd_notebook)
+    p = sub.add_parser("run", help="run one closed-loop episode and print its KPIs")
+    p.add_argument("--scenario", required=True, help="A, C, D, E, REAL_hot or REAL_cold")
+    p.add_argument("--controller", default="mpc", choices=["mpc", "rule_based"])
+    p.add_argument("--model", default="sciml", help="prediction model of the MPC")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--variant", default="nominal", help="'nominal' or '<subsystem.field>*<factor>'")
+    p.add_argument("--trajectory-dir", default=None, help="also write the 1 s frame here (csv.gz)")
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("reproduce", help="run (or take from the cache) the paper's closed-loop experiments")
+    p.add_argument("experiments", nargs="*", default=["main", "ablation", "sensitivity"])
+    p.add_argument("--jobs", type=int, default=None, help="parallel workers (default $JOBS or all cores)")
+    p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("params", help="print the parameter table")
     p.set_defaults(func=_cmd_params)
     args = parser.parse_args(argv)

@@ -111,13 +111,19 @@ class PythonPlant:
 
 def run_episode(scenario: Scenario, controller, seed: int, *, plant_model=None,
                 params: PlantParams | None = None, forecaster=None,
-                control_dt_s: float = CONTROL_DT_S) -> tuple[pd.DataFrame, dict[str, float]]:
+                control_dt_s: float = CONTROL_DT_S,
+                controller_params: PlantParams | None = None) -> tuple[pd.DataFrame, dict[str, float]]:
     """Run ``controller`` through ``scenario`` with disturbances of ``seed``.
+
+    ``params`` are the plant's (true) parameters; ``controller_params`` (default: the
+    same) are what the controller is told in its observations -- a sensitivity run perturbs
+    the plant and keeps the controller on the nominal set, or perturbs only the guards.
 
     Returns the 1 s frame (one row per instant, ``time_s`` from 0 to the scenario's end,
     states at the instant and the commands/flows of the step that starts there) and its KPIs.
     """
     params = params or PlantParams()
+    controller_params = controller_params or params
     plant_model = plant_model or PythonPlant(params)
     dist = scenario.disturbances(seed, params.vehicle)
     d_all = dist[list(plant.DISTURBANCES)].to_numpy()
@@ -134,15 +140,19 @@ def run_episode(scenario: Scenario, controller, seed: int, *, plant_model=None,
     rec = {c: np.empty(n_steps + 1) for c in FLOW_COLUMNS}
     xs[0] = x
     u_prev = np.zeros(plant.N_U)
+    info: dict[str, np.ndarray] = {}
     for k0 in range(0, n_steps, k_ctrl):
         k1 = min(k0 + k_ctrl, n_steps)
         obs = Observation(time_s=float(k0), x=x.copy(), y=plant.observe(x, params), d=d_all[k0].copy(),
-                          u_prev=u_prev.copy(), scenario=scenario, params=params)
+                          u_prev=u_prev.copy(), scenario=scenario, params=controller_params)
         fc = forecaster.forecast(k0) if forecaster is not None else None
         u = np.asarray(controller.act(obs, fc), dtype=float).reshape(plant.N_U)
         if not np.isfinite(u).all() or (u < 0).any() or (u > 1).any():
             raise ValueError(f"controller {getattr(controller, 'name', controller)!r} returned "
                              f"{u} at t = {k0} s: commands must be finite and in [0, 1]")
+        if hasattr(controller, "step_info"):  # per-step controller signals (shield, cost...)
+            for key, val in controller.step_info().items():
+                info.setdefault(key, np.full(n_steps + 1, np.nan))[k0:k1 + 1] = val
         traj, f = plant_model.advance(u, d_all[k0:k1])
         xs[k0 + 1:k1 + 1] = traj
         us[k0:k1] = u
@@ -154,6 +164,8 @@ def run_episode(scenario: Scenario, controller, seed: int, *, plant_model=None,
     for c in FLOW_COLUMNS:  # the last instant has no step after it: repeat the last step's flows
         rec[c][-1] = rec[c][-2]
     frame = episode_frame(dist, xs, us, rec, scenario, params)
+    for key, val in info.items():
+        frame[f"ctrl_{key}"] = val
     return frame, metrics.compute(frame, params)
 
 

@@ -11,6 +11,11 @@ name               unit   definition
                           susceptible occupant over the trip (relative ranking)
 ``aging_h``        h      integral of the Arrhenius aging severity, in equivalent hours
                           at 25 degC and zero current (relative SOH-stress proxy)
+``violation_s``    s      time outside a hard limit of :class:`~openev.params.GuardParams`:
+                          pack above its maximum (always) or below its minimum, CO2 above
+                          its maximum (always), cabin outside [min, max]; the low-pack and
+                          cabin limits count only after the ``pulldown_s`` allowance (a
+                          soaked car cannot be inside them at once)
 =================  =====  ===========================================================
 
 The first five are the paper's gain metrics; a gain is the percentage by which a
@@ -26,7 +31,7 @@ from . import comfort
 from .params import PlantParams
 
 GAIN_METRICS = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct")
-ALL_METRICS = GAIN_METRICS + ("aging_h",)
+ALL_METRICS = GAIN_METRICS + ("aging_h", "violation_s")
 LABELS = {"energy_kWh": "Energy", "comfort_rmse": "Comfort RMSE", "co2_max_ppm": "CO$_2$ max",
           "grad_mean_K": "Battery gradient", "health_pct": "Health proxy", "aging_h": "Aging proxy"}
 
@@ -62,11 +67,26 @@ def aging_h(frame: pd.DataFrame) -> float:
     return float(np.sum(frame["severity"].to_numpy() * _dt(frame)) / 3600.0)
 
 
+def violations(frame: pd.DataFrame, p: PlantParams) -> pd.DataFrame:
+    """Per-instant booleans of each hard limit (columns ``pack_max, pack_min, co2, cabin``)."""
+    g = p.guards
+    late = frame["time_s"].to_numpy() >= g.pulldown_s
+    tb, tc = frame["t_batt_K"].to_numpy(), frame["t_air_K"].to_numpy()
+    return pd.DataFrame({"pack_max": tb > g.t_batt_max_K, "pack_min": late & (tb < g.t_batt_min_K),
+                         "co2": frame["co2_ppm"].to_numpy() > g.co2_max_ppm,
+                         "cabin": late & ((tc > g.t_cab_max_K) | (tc < g.t_cab_min_K))})
+
+
+def violation_s(frame: pd.DataFrame, p: PlantParams) -> float:
+    return float(np.sum(violations(frame, p).any(axis=1).to_numpy() * _dt(frame)))
+
+
 def compute(frame: pd.DataFrame, p: PlantParams) -> dict[str, float]:
     """All KPIs of one episode frame."""
     return {"energy_kWh": energy_kWh(frame), "comfort_rmse": comfort_rmse(frame),
             "co2_max_ppm": co2_max_ppm(frame), "grad_mean_K": grad_mean_K(frame),
-            "health_pct": health_pct(frame, p), "aging_h": aging_h(frame)}
+            "health_pct": health_pct(frame, p), "aging_h": aging_h(frame),
+            "violation_s": violation_s(frame, p)}
 
 
 def gain_pct(baseline: float, candidate: float) -> float:

@@ -10,7 +10,7 @@ vehicle estimates them from the BMS and a cabin observer).
 =========== ==================================================================================
 ``oracle``   the true plant, ten 1 s steps (upper bound of any model-based controller)
 ``nominal``  the plant's balances with nominal closures (constant COP, ideal ``min``
-             approach limit), two 5 s steps; CO2 in closed form (exact)
+             approach limit), one 10 s Euler step; CO2 in closed form (exact)
 ``blackbox`` an MLP predicting the whole increment ``x' - x`` from ``[x, u, d]``
 ``koopman``  EDMD: a lifted dictionary propagated linearly with linear or bilinear inputs
 ``sciml``    ``nominal + NN(x, u, d)``, the network correcting only the four temperatures
@@ -42,7 +42,7 @@ from .mlp import MLP, Scaler
 from .params import PlantParams
 
 SUBSTEPS = int(round(CONTROL_DT_S / plant.DT_S))  # plant steps per control step (oracle)
-NOMINAL_SUBSTEPS = 2  # Euler steps of the nominal model per control step
+NOMINAL_SUBSTEPS = 1  # Euler steps of the nominal model per control step
 TEMPS = [1, 2, 3, 4]  # state columns the residual corrects (t_core, t_surf, t_air, t_trim)
 CONSERVED = [0, 5]  # soc, co2: exact by construction in Sci-ML
 COP_FLOOR = 0.5  # lowest effective cooling COP a fitted affine law may reach
@@ -102,11 +102,12 @@ class Nominal:
     Closures as ``plant.flows(..., closures="nominal")``: constant COP and HVAC heat as
     requested up to the approach-temperature limit (a hard ``min``).
 
-    Per control step: two explicit-Euler steps of 5 s for the pack and cabin temperatures
-    (current from the exact Thevenin root at the start of each step).  The charge balance
+    Per control step: ``substeps`` explicit-Euler steps (default one of 10 s: the fastest
+    time constant, the cabin air at full blower, is ~80 s, and the Sci-ML residual absorbs
+    the discretisation error along with the closure error) for the pack and cabin
+    temperatures, the current from the exact Thevenin root at the start of each step.  The charge balance
     integrates the plant's ten 1 s currents, reconstructed by linear interpolation between
-    the substep currents (:func:`charge_weights`; the current varies smoothly, so the SOC
-    agrees with ten 1 s steps to ~1e-10).  The CO2 balance, linear under held commands, is
+    the substep currents (:func:`charge_weights`; with one substep the current is held).  The CO2 balance, linear under held commands, is
     advanced by the closed form of the plant's ten 1 s Euler steps (exact to round-off).
     """
 

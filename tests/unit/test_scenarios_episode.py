@@ -81,8 +81,11 @@ def test_metrics_on_a_hand_made_frame():
     f = pd.DataFrame({"time_s": np.arange(n, dtype=float), "p_hvac_W": np.full(n, 3600.0),
                       "pmv": np.r_[np.full(5, 1.0), np.full(6, -5.0)], "co2_ppm": np.linspace(420, 1420, n),
                       "t_core_K": np.full(n, 301.0), "t_surf_K": np.full(n, 300.0), "n_occ": np.full(n, 2.0),
-                      "severity": np.full(n, 360.0)})
+                      "severity": np.full(n, 360.0), "t_batt_K": np.full(n, 300.6),
+                      "t_air_K": np.full(n, 295.0)})
+    f.loc[3, "t_batt_K"] = P.guards.t_batt_max_K + 1.0  # one second above the pack limit
     m = metrics.compute(f, P)
+    assert m["violation_s"] == 1.0
     assert m["energy_kWh"] == pytest.approx(3600 * 11 / 3.6e6)
     assert m["comfort_rmse"] == pytest.approx(np.sqrt((5 * 1 + 6 * 9) / 11))  # PMV clipped to -3
     assert m["co2_max_ppm"] == 1420 and m["grad_mean_K"] == pytest.approx(1.0)

@@ -32,10 +32,12 @@ def test_fused_nominal_is_the_plant_with_nominal_closures():
         x = plant.step(x, U, D, P, closures="nominal")
     fine = surrogates.Nominal(P, substeps=surrogates.SUBSTEPS).predict(X, U, D)
     np.testing.assert_allclose(fine, x, rtol=1e-13, atol=0)
-    coarse = surrogates.Nominal(P).predict(X, U, D)  # 2 x 5 s: same CO2, SOC to ~1e-9
+    coarse = surrogates.Nominal(P).predict(X, U, D)  # one 10 s step: same CO2, SOC to ~1e-7
     np.testing.assert_allclose(coarse[:, 5], x[:, 5], rtol=1e-13)
-    np.testing.assert_allclose(coarse[:, 0], x[:, 0], rtol=1e-8)
-    assert np.abs(coarse[:, 1:5] - x[:, 1:5]).max() < 0.05
+    np.testing.assert_allclose(coarse[:, 0], x[:, 0], rtol=1e-6)
+    two = surrogates.Nominal(P, substeps=2).predict(X, U, D)
+    assert np.abs(two[:, 0] - x[:, 0]).max() < np.abs(coarse[:, 0] - x[:, 0]).max()
+    assert np.abs(coarse[:, 1:5] - x[:, 1:5]).max() < 0.15  # Euler at 10 s, the residual absorbs it
 
 
 def test_nominal_closures_differ_from_the_plant_only_in_the_hvac():

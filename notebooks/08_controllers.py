@@ -1,0 +1,93 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 08 — Controllers in closed loop: rule-based vs shielded Sci-ML CEM-MPC
+# Scenario E (US06 + HWFET + US06 at 42 degC with a hot cabin and a hot pack), seed 0, on the
+# Python plant: states, commands, the split of the one heat-pump capacity between cabin and
+# pack, and the shield's interventions. Both controllers see the same disturbances; the MPC
+# gets the shared forecaster's preview.
+#
+# Outputs: `results/figures/fig08_closed_loop.{pdf,png}`, `results/tables/tab09_closed_loop_E.{csv,tex}`,
+# `results/values/controllers.tex`.
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from openev import controllers, episode, metrics, report, scenarios, surrogate_train as st
+from openev.params import PlantParams
+from openev.units import k_to_c
+
+P = PlantParams()
+SC, SEED = scenarios.get("E"), 0
+models = st.load_all(P)
+cfg = controllers.MPCConfig()
+runs = {"rule-based": controllers.RuleBased(), "Sci-ML MPC": controllers.CEMMPC(models["sciml"], cfg)}
+frames, kpis = {}, {}
+for label, ctrl in runs.items():
+    frames[label], kpis[label] = episode.run_episode(SC, ctrl, SEED, params=P,
+                                                     forecaster=controllers.Forecaster(horizon=cfg.horizon))
+tab = pd.DataFrame(kpis).T
+tab.loc["gain [%]"] = [metrics.gain_pct(tab.iloc[0][c], tab.iloc[1][c]) for c in tab.columns]
+tab = tab.reset_index(names="controller")
+report.save_table(tab, "tab09_closed_loop_E",
+                  formats={"energy_kWh": ".3f", "comfort_rmse": ".3f", "co2_max_ppm": ".0f", "grad_mean_K": ".3f",
+                           "health_pct": ".2f", "aging_h": ".3f", "violation_s": ".0f"},
+                  tex_columns={"controller": "", "energy_kWh": "energy [kWh]", "comfort_rmse": "PMV RMSE",
+                               "co2_max_ppm": "CO$_2$ max [ppm]", "grad_mean_K": "gradient [K]",
+                               "health_pct": "health [\\%]", "aging_h": "aging [h]", "violation_s": "violations [s]"})
+tab
+
+# %%
+fig, axes = plt.subplots(3, 2, figsize=(13, 8.5), sharex=True)
+for label, c in (("rule-based", "C1"), ("Sci-ML MPC", "C0")):
+    f = frames[label]
+    t = f.time_s / 60
+    axes[0, 0].plot(t, k_to_c(f.t_air_K), c, label=f"{label} cabin")
+    axes[0, 0].plot(t, k_to_c(f.t_batt_K), c, ls="--", label=f"{label} pack")
+    axes[0, 1].plot(t, f.co2_ppm, c, label=label)
+    axes[1, 0].plot(t, f.u_comp, c, lw=0.8, label=f"{label} $u_{{comp}}$")
+    axes[1, 0].plot(t, f.f_fresh, c, lw=0.8, ls=":", label=f"{label} $f_{{fresh}}$")
+    axes[1, 1].plot(t, -f.q_cab_hvac_W / 1e3, c, lw=0.8, label=f"{label} to cabin")
+    axes[1, 1].plot(t, -f.q_batt_hvac_W / 1e3, c, lw=0.8, ls="--", label=f"{label} to pack")
+    axes[2, 0].plot(t, f.pmv.clip(-3, 3), c, lw=0.8, label=label)
+    axes[2, 1].plot(t, f.grad_K.abs(), c, lw=0.8, label=label)
+f = frames["Sci-ML MPC"]
+shield = f.ctrl_shield.fillna(0).astype(int)
+for bit, name, col in ((1, "CO$_2$ guard", "C2"), (2, "comfort guard", "C3"), (4, "pack guard", "C4")):
+    on = (shield & bit) > 0
+    axes[0, 1].fill_between(f.time_s / 60, 0, 1, where=on, transform=axes[0, 1].get_xaxis_transform(),
+                            color=col, alpha=0.15, label=f"MPC {name}")
+axes[0, 0].axhline(k_to_c(SC.t_set_K), color="k", lw=0.6, ls=":")
+axes[0, 0].axhline(k_to_c(P.guards.t_batt_guard_K), color="C4", lw=0.6, ls=":")
+labels = [r"temperature [$^\circ$C]", "CO$_2$ [ppm]", "command [-]", "cooling delivered [kW]",
+          "PMV (clipped)", r"$|T_{core}-T_{surf}|$ [K]"]
+for ax, lab in zip(axes.flat, labels):
+    ax.set_ylabel(lab)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+for ax in axes[-1]:
+    ax.set_xlabel("time [min]")
+fig.suptitle(f"Scenario {SC.label}, seed {SEED}", fontsize=10)
+fig.tight_layout()
+report.save_figure(fig, "fig08_closed_loop")
+
+# %%
+g = tab.set_index("controller").loc["gain [%]"]
+report.write_values("controllers", {
+    "CtlHorizon": (cfg.horizon, "d"), "CtlSamples": (cfg.samples, "d"), "CtlElites": (cfg.elites, "d"),
+    "CtlIterations": (cfg.iterations, "d"),
+    "CtlEGainEnergy": (g["energy_kWh"], ".1f"), "CtlEGainComfort": (g["comfort_rmse"], ".1f"),
+    "CtlEGainCo": (g["co2_max_ppm"], ".1f"), "CtlEGainGrad": (g["grad_mean_K"], ".1f"),
+    "CtlEGainHealth": (g["health_pct"], ".1f"),
+    "CtlEShieldPct": (100 * float((shield > 0).mean()), ".0f"),
+})

@@ -1,0 +1,374 @@
+"""Controllers: a production-like rule-based baseline, a shielded CEM-MPC, and the forecaster.
+
+Every controller implements :class:`openev.episode.Controller` (``act(observation,
+forecast) -> u``, optional ``reset(scenario, seed)``); a controller that also has
+``step_info()`` returns a dict of scalars per control step, which :func:`run_episode`
+writes into the episode frame (the MPC logs its shield interventions and cost this way).
+
+Rule-based controller (no preview), rule by rule
+------------------------------------------------
+R1  Mode: cooling at and above the plant's switch ambient (15 degC), heating below (the HVAC
+    ECU's valve logic; the controller only commands magnitudes).
+R2  Cabin: a PI thermostat on the cabin-air error to the setpoint (cooling: T - T_set,
+    heating: T_set - T) gives a demand d_cab in [0, 1] (gain 0.25 /K, integral time 300 s,
+    anti-windup by clamping).
+R3  Blower: staged on the demand, u_blow = 0.25 + 0.75 d_cab (full blower in pull-down).
+R4  Battery: hysteresis on the pack temperature.  Cooling on above 35 degC, off below
+    32 degC; heating on below 5 degC, off above 10 degC.  Pump 1.0 while conditioning, 0.3
+    otherwise (circulation keeps the cell gradient down).
+R5  Shared capacity, fixed priority: the battery share is 0.3 when the pack asks for
+    conditioning and 0.7 (battery first) above the 38 degC guard; 0 otherwise.  The
+    compressor runs at max(d_cab, 0.6 while the pack is conditioned).
+R6  Fresh air: a fixed minimum of 20 %, raised to 70 % by a CO2 trigger above 1100 ppm until
+    CO2 falls below 900 ppm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import battery, comfort, plant, surrogates
+from .episode import CONTROL_DT_S, Observation
+from .params import PlantParams
+from .units import c_to_k
+
+N_U = plant.N_U
+PMV_STRIDE = 2  # the MPC cost evaluates PMV on every PMV_STRIDE-th horizon step
+
+
+# --------------------------------------------------------------------------- rule-based
+@dataclass
+class RuleBasedConfig:
+    kp_per_K: float = 0.25
+    ti_s: float = 300.0
+    blow_min: float = 0.25
+    batt_cool_on_K: float = c_to_k(35.0).item()
+    batt_cool_off_K: float = c_to_k(32.0).item()
+    batt_heat_on_K: float = c_to_k(5.0).item()
+    batt_heat_off_K: float = c_to_k(10.0).item()
+    pump_idle: float = 0.3
+    share_batt: float = 0.3
+    share_batt_first: float = 0.7
+    comp_batt: float = 0.6
+    fresh_min: float = 0.2
+    fresh_co2: float = 0.7
+    co2_on_ppm: float = 1100.0
+    co2_off_ppm: float = 900.0
+
+
+class RuleBased:
+    """The production-like baseline (rules R1-R6 of the module docstring)."""
+
+    name = "rule_based"
+
+    def __init__(self, config: RuleBasedConfig | None = None):
+        self.cfg = config or RuleBasedConfig()
+        self.reset()
+
+    def reset(self, scenario=None, seed=None):
+        self.integral = 0.0
+        self.batt_on = False
+        self.co2_on = False
+
+    def act(self, obs: Observation, forecast=None) -> np.ndarray:
+        c, p = self.cfg, obs.params
+        soc, t_batt, t_cab, co2 = obs.y
+        t_amb = obs.d[1]
+        cooling = t_amb >= p.heat_pump.t_mode_switch_K
+        err = (t_cab - obs.scenario.t_set_K) if cooling else (obs.scenario.t_set_K - t_cab)
+        # R2: PI with clamping anti-windup
+        raw = c.kp_per_K * (err + self.integral / c.ti_s)
+        if 0.0 < raw < 1.0 or (raw >= 1.0 and err < 0) or (raw <= 0.0 and err > 0):
+            self.integral += err * CONTROL_DT_S
+        d_cab = float(np.clip(c.kp_per_K * (err + self.integral / c.ti_s), 0.0, 1.0))
+        # R4: battery hysteresis
+        if cooling:
+            if t_batt > c.batt_cool_on_K:
+                self.batt_on = True
+            elif t_batt < c.batt_cool_off_K:
+                self.batt_on = False
+        else:
+            if t_batt < c.batt_heat_on_K:
+                self.batt_on = True
+            elif t_batt > c.batt_heat_off_K:
+                self.batt_on = False
+        # R5: fixed priority for the shared capacity
+        if self.batt_on:
+            first = cooling and t_batt >= p.guards.t_batt_guard_K
+            s_batt = c.share_batt_first if first else c.share_batt
+            u_comp = max(d_cab, c.comp_batt)
+            u_pump = 1.0
+        else:
+            s_batt, u_comp, u_pump = 0.0, d_cab, c.pump_idle
+        # R6: fresh air with a CO2 trigger
+        if co2 > c.co2_on_ppm:
+            self.co2_on = True
+        elif co2 < c.co2_off_ppm:
+            self.co2_on = False
+        f_fresh = c.fresh_co2 if self.co2_on else c.fresh_min
+        u_blow = c.blow_min + (1.0 - c.blow_min) * d_cab  # R3
+        return np.array([u_comp, u_blow, u_pump, f_fresh, s_batt])
+
+
+# --------------------------------------------------------------------------- forecaster
+@dataclass
+class Forecaster:
+    """The one disturbance preview every MPC gets: the route's traction power and the weather.
+
+    For the next ``horizon`` control steps it gives the 10 s means of the true disturbances
+    with seeded errors that grow with lead time: traction power x (1 + e_p), e_p ~ N(0,
+    ``p_rel``) per trip and lead-dependent; ambient + N(0, ``t_amb_K`` sqrt(lead / 1 h));
+    irradiance x (1 + N(0, ``sun_rel``)).  Occupancy is known.  Past the end of the trip
+    the last value is held.
+    """
+
+    horizon: int = 30
+    p_rel: float = 0.10
+    t_amb_K: float = 1.0
+    sun_rel: float = 0.10
+    blocks: np.ndarray | None = field(default=None, repr=False)
+
+    def reset(self, scenario, seed: int, dist) -> None:
+        k = int(CONTROL_DT_S)
+        d = dist[list(plant.DISTURBANCES)].to_numpy()
+        n = (len(d) - 1) // k + 1
+        pad = np.concatenate([d[:-1], np.repeat(d[-1:], n * k - (len(d) - 1), axis=0)])
+        self.blocks = pad[:n * k].reshape(n, k, plant.N_D).mean(axis=1)
+        rng = scenario.rng(seed, "forecast")
+        self.err_p = self.p_rel * rng.standard_normal(n + self.horizon)
+        self.err_t = self.t_amb_K * rng.standard_normal()
+        self.err_s = self.sun_rel * rng.standard_normal()
+
+    def forecast(self, k0: int) -> np.ndarray:
+        """Disturbances ``[horizon, 4]`` of the control steps starting at second ``k0``."""
+        if self.blocks is None:
+            raise RuntimeError("call reset(scenario, seed, disturbances) first")
+        j0 = int(k0 // CONTROL_DT_S)
+        idx = np.minimum(j0 + np.arange(self.horizon), len(self.blocks) - 1)
+        f = self.blocks[idx].copy()
+        lead = np.arange(self.horizon) * CONTROL_DT_S / 3600.0
+        f[1:, 0] *= 1.0 + self.err_p[j0 + 1:j0 + self.horizon] * np.sqrt(lead[1:] / lead[-1])
+        f[:, 1] += self.err_t * np.sqrt(lead)
+        f[:, 2] = np.maximum(f[:, 2] * (1.0 + self.err_s * np.sqrt(lead / lead[-1])), 0.0)
+        f[0] = self.blocks[j0]  # the current step's disturbances are measured
+        return f
+
+
+# --------------------------------------------------------------------------- cost and shield
+@dataclass(frozen=True)
+class CostWeights:
+    """Weights of the MPC cost J (overview eq. for J), per control step.
+
+    ``energy``   per kWh of HVAC electricity
+    ``t_batt``   per K^2 above ``t_batt_soft_K``; ``t_batt_cold`` per K^2 below
+                 ``t_batt_soft_min_K`` (a cold pack only limits power; a hot one ages)
+    ``grad``     per K of core-to-surface gradient (the benchmark's gradient metric) plus
+                 ``grad_viol`` per K^2 above ``grad_soft_K``
+    ``soh``      per unit of Arrhenius aging severity of the core temperature (1 at 25 degC;
+                 the C-rate factor is left out: the controller cannot change the current)
+    ``pmv``      per PMV^2 (the comfort RMSE; PMV not clipped to the scale) plus ``pmv_viol``
+                 per PMV^2 outside the band
+    ``co2``      per unit of rebreathed fraction (the health dose) plus ``co2_viol`` per
+                 (100 ppm)^2 above ``co2_soft_ppm`` (keeps the peak down)
+    ``move``     per ||u_k - u_{k-1}||^2
+    """
+
+    energy: float = 400.0
+    t_batt: float = 10.0
+    t_batt_soft_K: float = c_to_k(35.0).item()
+    t_batt_soft_min_K: float = c_to_k(5.0).item()
+    t_batt_cold: float = 0.5
+    grad: float = 20.0
+    grad_viol: float = 20.0
+    grad_soft_K: float = 1.0
+    soh: float = 0.2
+    pmv: float = 2.0
+    pmv_viol: float = 4.0
+    co2: float = 200.0
+    co2_viol: float = 2.0
+    co2_soft_ppm: float = 800.0
+    move: float = 0.2
+
+
+@dataclass(frozen=True)
+class ShieldConfig:
+    """State-triggered guards applied to every proposed command (thresholds in GuardParams)."""
+
+    fresh_min_guard: float = 0.6  # G1: fresh-air fraction above the CO2 guard
+    blow_min_guard: float = 0.4
+    comp_min_batt: float = 0.6  # G3: pack above its guard: compressor, pump and share floors
+    share_min_batt: float = 0.5
+    share_min_batt_cold: float = 0.3
+    comfort_margin_K: float = 1.0  # G2: within this of a hard cabin limit after pull-down
+    comp_min_comfort: float = 0.8
+
+
+class Shield:
+    """Auditable guards; :meth:`apply` returns the safe command and a bitmask of guards fired.
+
+    G1 CO2      CO2 >= guard: fresh air >= 0.6 and blower >= 0.4
+    G2 comfort  after the pull-down allowance, cabin within 1 K of a hard limit on the wrong
+                side: compressor >= 0.8 and blower >= 0.6 (battery share capped at 0.5
+                unless G3 fires)
+    G3 pack     pack >= guard in cooling: compressor >= 0.6, pump = 1, battery share >= 0.5;
+                pack <= its low limit in heating: compressor >= 0.6, pump = 1, share >= 0.3
+    """
+
+    BITS = {"co2": 1, "comfort": 2, "pack": 4}
+
+    def __init__(self, config: ShieldConfig | None = None):
+        self.cfg = config or ShieldConfig()
+
+    def apply(self, u: np.ndarray, obs: Observation) -> tuple[np.ndarray, int]:
+        c, g = self.cfg, obs.params.guards
+        u = np.array(u, dtype=float)
+        soc, t_batt, t_cab, co2 = obs.y
+        cooling = obs.d[1] >= obs.params.heat_pump.t_mode_switch_K
+        fired = 0
+        if co2 >= g.co2_guard_ppm:
+            u[3] = max(u[3], c.fresh_min_guard)
+            u[1] = max(u[1], c.blow_min_guard)
+            fired |= self.BITS["co2"]
+        pack = (cooling and t_batt >= g.t_batt_guard_K) or (not cooling and t_batt <= g.t_batt_min_K)
+        if obs.time_s >= g.pulldown_s and ((cooling and t_cab >= g.t_cab_max_K - c.comfort_margin_K)
+                                          or (not cooling and t_cab <= g.t_cab_min_K + c.comfort_margin_K)):
+            u[0] = max(u[0], c.comp_min_comfort)
+            u[1] = max(u[1], 0.6)
+            if not pack:
+                u[4] = min(u[4], 0.5)
+            fired |= self.BITS["comfort"]
+        if pack:
+            u[0] = max(u[0], c.comp_min_batt)
+            u[2] = 1.0
+            u[4] = max(u[4], c.share_min_batt if cooling else c.share_min_batt_cold)
+            fired |= self.BITS["pack"]
+        return np.clip(u, 0.0, 1.0), fired
+
+
+def hvac_power_W(u: np.ndarray, cooling, p: PlantParams) -> np.ndarray:
+    """Electrical HVAC power [W] of commands ``u[..., 5]`` (compressor + blower + pump)."""
+    hp = p.heat_pump
+    p_max = np.where(cooling, hp.p_comp_max_W, hp.p_heat_max_W)
+    return p_max * u[..., 0] + hp.p_blow_max_W * u[..., 1] ** 3 + hp.p_pump_max_W * u[..., 2] ** 3
+
+
+def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarray:
+    """Cost J of each candidate: states ``xs[N, H+1, 6]``, commands ``us[N, H, 5]``."""
+    p, s = obs.params, obs.scenario
+    b, air = p.battery, p.air
+    x = xs[:, 1:]
+    cooling = d[None, :, 1] >= p.heat_pump.t_mode_switch_K
+    e_kwh = hvac_power_W(us, cooling, p) * CONTROL_DT_S / 3.6e6
+    t_batt = (b.c_core_J_K * x[..., 1] + b.c_surf_J_K * x[..., 2]) / b.c_total_J_K
+    grad = np.abs(x[..., 1] - x[..., 2])
+    j = w.energy * e_kwh
+    j += w.t_batt * np.maximum(t_batt - w.t_batt_soft_K, 0.0) ** 2
+    j += w.t_batt_cold * np.maximum(w.t_batt_soft_min_K - t_batt, 0.0) ** 2
+    j += w.grad * grad + w.grad_viol * np.maximum(grad - w.grad_soft_K, 0.0) ** 2
+    j += w.soh * battery.aging_severity(x[..., 1], 0.0, b)
+    # PMV on every other step (the cabin moves little in 10 s; PMV is the costliest term),
+    # unclipped: beyond the +-3 ends of the scale it keeps growing, so a hot-soaked cabin
+    # still shows the planner which way is better
+    xc, uc = x[:, PMV_STRIDE - 1::PMV_STRIDE], us[:, PMV_STRIDE - 1::PMV_STRIDE]
+    t_rad, v = comfort.cabin_comfort_inputs(xc[..., 3], xc[..., 4], uc[..., 1], p.comfort)
+    pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, s.rh_pct, s.met, s.clo)[0]
+    j_pmv = PMV_STRIDE * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
+    j += w.co2 * comfort.rebreathed_fraction(x[..., 5], air)
+    j += w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
+    du = np.diff(np.concatenate([np.broadcast_to(u_prev, (len(us), 1, N_U)), us], axis=1), axis=1)
+    j += w.move * (du ** 2).sum(axis=2)
+    return j.sum(axis=1) + j_pmv.sum(axis=1)
+
+
+# --------------------------------------------------------------------------- CEM-MPC
+def _block_mean(a: np.ndarray, block: int) -> np.ndarray:
+    """Means of ``a[H, ...]`` over consecutive blocks of ``block`` rows (last block shorter)."""
+    n = -(-len(a) // block)
+    return np.stack([a[i * block:(i + 1) * block].mean(axis=0) for i in range(n)])
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    horizon: int = 30  # control steps (5 min)
+    samples: int = 64
+    elites: int = 8
+    iterations: int = 3
+    sigma0: float = 0.3
+    sigma_min: float = 0.03
+    smoothing: float = 0.2  # new mean = (1 - a) elite mean + a old mean
+    block: int = 5  # sampled perturbations are constant over blocks of this many steps
+    fresh_min: float = 0.2  # minimum outside-air fraction (the production floor R6 also keeps)
+    first_iterations: int = 8  # iterations of the very first decision (no warm start yet)
+    weights: CostWeights = field(default_factory=CostWeights)
+
+
+class CEMMPC:
+    """Receding-horizon cross-entropy planner over any :class:`PredictionModel`, shielded.
+
+    Each control step: sample ``samples`` plans ``[H, 5]`` from a Gaussian around the mean
+    (the previous plan shifted by one step), clip to [0, 1], roll them out with the
+    prediction model on the forecast, keep the ``elites`` cheapest, refit mean and standard
+    deviation, ``iterations`` times; apply the first command of the best plan through the
+    :class:`Shield`.  The mean plan and the previous best, shifted, are always candidates.
+    """
+
+    def __init__(self, model, config: MPCConfig | None = None, shield: Shield | None = None,
+                 name: str | None = None):
+        self.model = model
+        self.cfg = config or MPCConfig()
+        self.shield = shield if shield is not None else Shield()
+        self.name = name or f"mpc_{model.name}"
+        self._info: dict[str, float] = {}
+        self.mean = None
+
+    def reset(self, scenario, seed):
+        self.rng = scenario.rng(seed, "mpc")
+        self.mean = None
+        self.best = None
+
+    def act(self, obs: Observation, forecast) -> np.ndarray:
+        c = self.cfg
+        h = c.horizon
+        if forecast is None:
+            forecast = np.repeat(obs.d[None], h, axis=0)
+        d = np.asarray(forecast, dtype=float)[:h]
+        if len(d) < h:
+            d = np.concatenate([d, np.repeat(d[-1:], h - len(d), axis=0)])
+        if self.mean is None:
+            self.mean = np.tile(obs.u_prev if obs.time_s > 0 else np.full(N_U, 0.5), (h, 1))
+            self.best = self.mean.copy()
+        else:
+            self.mean = np.concatenate([self.mean[1:], self.mean[-1:]])
+            self.best = np.concatenate([self.best[1:], self.best[-1:]])
+        mean, sigma = self.mean, np.full((h, N_U), c.sigma0)
+        x0 = np.broadcast_to(obs.x, (c.samples, plant.N_X))
+        dd = np.broadcast_to(d, (c.samples, h, plant.N_D))
+        best_j, best_plan = np.inf, self.best
+        n_blocks = -(-h // c.block)
+        lo = np.zeros(N_U)
+        lo[3] = c.fresh_min
+        iters = c.first_iterations if obs.time_s == 0 else c.iterations
+        for it in range(iters):
+            noise = np.repeat(self.rng.standard_normal((c.samples, n_blocks, N_U)), c.block, axis=1)[:, :h]
+            plans = np.clip(mean + sigma * noise, lo, 1.0)
+            plans[0] = np.clip(mean, lo, 1.0)
+            plans[1] = np.clip(best_plan, lo, 1.0)
+            xs = surrogates.rollout(self.model, x0, plans, dd)
+            j = stage_cost(xs, plans, obs.u_prev, d, obs, c.weights)
+            j = np.where(np.isfinite(j), j, np.inf)
+            order = np.argsort(j, kind="stable")
+            if j[order[0]] < best_j:
+                best_j, best_plan = float(j[order[0]]), plans[order[0]].copy()
+            el = plans[order[:c.elites]]
+            mean = (1.0 - c.smoothing) * el.mean(axis=0) + c.smoothing * mean
+            sigma = np.maximum(el.std(axis=0), c.sigma_min)
+            sigma = np.repeat(_block_mean(sigma, c.block), c.block, axis=0)[:h]
+        self.mean, self.best = mean, best_plan
+        u, fired = self.shield.apply(best_plan[0], obs)
+        self._info = {"shield": float(fired), "cost": best_j}
+        return u
+
+    def step_info(self) -> dict[str, float]:
+        return dict(self._info)

@@ -1,0 +1,296 @@
+"""The run engine: every closed-loop experiment of the paper as cached, parallel runs.
+
+A :class:`Run` is (experiment, scenario, controller, prediction model, parameter variant,
+seed).  :func:`execute` runs one and returns its KPIs; :func:`run_all` runs a list with
+joblib, skipping every run whose result is already in the cache.  The cache key hashes the
+run, the code (every ``src/openev/*.py``) and the trained weights (``results/models``), so
+an edit to either reruns exactly what it can affect.  Entries are written atomically (a
+temporary file renamed into place): an interrupted sweep resumes where it stopped and never
+leaves a partial entry.
+
+Parallelism goes through joblib alone (``JOBS=N``, default all cores; one BLAS thread per
+worker).  Each run is a pure function of its key, so results are bit-identical for any
+number of workers.  To run a sweep on a cluster, register joblib's Dask or Ray backend and
+wrap the call, with no change to this module::
+
+    from dask.distributed import Client; import joblib
+    client = Client("tcp://scheduler:8786")
+    with joblib.parallel_config(backend="dask"):
+        experiments.run_all(experiments.plan("main"))
+
+(``ray.util.joblib.register_ray()`` then ``backend="ray"`` likewise.)
+
+Experiments
+-----------
+``main``         shielded Sci-ML MPC and rule-based, six scenarios x 15 seeds, paired by seed
+``ablation``     the same MPC with each of the five prediction models, six scenarios x 3 seeds
+``sensitivity``  +-20 % one at a time on the plant parameters that matter and on the shield's
+                 guard margins, controllers designed on the nominal set, six scenarios x 1 seed
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import controllers, episode, metrics, paths, scenarios
+from .params import PlantParams, get, perturb
+
+MAIN_SEEDS = tuple(range(15))
+ABLATION_SEEDS = tuple(range(3))
+SENSITIVITY_SEEDS = (0,)
+MODELS = ("nominal", "blackbox", "koopman", "sciml", "oracle")
+SENSITIVITY_PARAMS = ("cabin.c_air_J_K", "cabin.c_trim_J_K", "cabin.ua_W_K", "cabin.solar_aperture_m2",
+                      "heat_pump.cop_cool_ref", "heat_pump.cop_heat_ref", "battery.r0_ref_ohm",
+                      "battery.ha_W_K", "battery.c_core_J_K")
+SENSITIVITY_GUARDS = ("guards.co2_guard_ppm", "guards.t_batt_guard_margin")
+FACTORS = (0.8, 1.2)
+RUNS_DIR = paths.RESULTS / "runs"
+
+
+@dataclass(frozen=True)
+class Run:
+    experiment: str
+    scenario: str
+    controller: str  # "rule_based" or "mpc"
+    model: str  # prediction model of the MPC ("" for the rule-based controller)
+    variant: str  # "nominal" or "<subsystem.field>*<factor>"
+    seed: int
+
+    def key(self) -> str:
+        blob = json.dumps(asdict(self), sort_keys=True) + code_version()
+        return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """sha256 over the library's sources and the trained weights' manifest."""
+    h = hashlib.sha256()
+    for f in sorted((paths.ROOT / "src" / "openev").glob("*.py")):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    mf = paths.RESULTS / "models" / "MANIFEST.json"
+    if mf.is_file():
+        h.update(mf.read_bytes())
+    return h.hexdigest()
+
+
+def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
+    """(plant params, controller params) of a variant.
+
+    A plant parameter perturbs only the plant (the controllers keep the nominal design); a
+    guard perturbs only what the controllers are told.  ``guards.t_batt_guard_margin`` scales
+    the margin between the pack's shield threshold and its hard limit (a temperature in
+    kelvin cannot sensibly be scaled by 20 %).
+    """
+    nominal = PlantParams()
+    if variant == "nominal":
+        return nominal, nominal
+    path, _, fac = variant.partition("*")
+    factor = float(fac)
+    if path == "guards.t_batt_guard_margin":
+        import dataclasses
+
+        g = nominal.guards
+        margin = (g.t_batt_max_K - g.t_batt_guard_K) * factor
+        return nominal, dataclasses.replace(nominal, guards=dataclasses.replace(g, t_batt_guard_K=g.t_batt_max_K - margin))
+    varied = perturb(nominal, path, factor)
+    return (nominal, varied) if path.startswith("guards.") else (varied, nominal)
+
+
+def plan(experiment: str) -> list[Run]:
+    """Every run of an experiment (``main``, ``ablation``, ``sensitivity``)."""
+    keys = list(scenarios.SCENARIOS)
+    if experiment == "main":
+        return [Run("main", s, c, m, "nominal", seed) for s in keys for seed in MAIN_SEEDS
+                for c, m in (("rule_based", ""), ("mpc", "sciml"))]
+    if experiment == "ablation":
+        return [Run("ablation", s, "mpc", m, "nominal", seed) for s in keys for seed in ABLATION_SEEDS for m in MODELS]
+    if experiment == "sensitivity":
+        variants = [f"{p}*{f}" for p in SENSITIVITY_PARAMS + SENSITIVITY_GUARDS for f in FACTORS]
+        return [Run("sensitivity", s, c, m, v, seed) for v in variants for s in keys for seed in SENSITIVITY_SEEDS
+                for c, m in (("rule_based", ""), ("mpc", "sciml"))]
+    raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation or sensitivity")
+
+
+@lru_cache(maxsize=1)
+def _models():
+    from . import surrogate_train
+
+    return surrogate_train.load_all(PlantParams())  # the controllers are designed on the nominal set
+
+
+def make_controller(run: Run):
+    if run.controller == "rule_based":
+        return controllers.RuleBased()
+    if run.controller == "mpc":
+        models = _models()
+        if run.model not in models:
+            raise ValueError(f"unknown prediction model {run.model!r}; choose one of {list(models)}")
+        return controllers.CEMMPC(models[run.model], controllers.MPCConfig())
+    raise ValueError(f"unknown controller {run.controller!r}; choose rule_based or mpc")
+
+
+def execute(run: Run, trajectory_dir: Path | None = None) -> dict:
+    """Run one episode; returns the run's fields, its KPIs and the shield's activity."""
+    sc = scenarios.get(run.scenario)
+    plant_p, ctrl_p = variant_params(run.variant)
+    ctrl = make_controller(run)
+    fc = controllers.Forecaster(horizon=controllers.MPCConfig().horizon)
+    frame, kpi = episode.run_episode(sc, ctrl, run.seed, params=plant_p, controller_params=ctrl_p, forecaster=fc)
+    shield = frame["ctrl_shield"].fillna(0).to_numpy() if "ctrl_shield" in frame else np.zeros(len(frame))
+    out = asdict(run) | kpi | {"shield_pct": float(100.0 * np.mean(shield > 0)), "key": run.key()}
+    if trajectory_dir is not None:
+        _atomic_write(Path(trajectory_dir) / f"{run.key()}.csv.gz", frame, kind="frame")
+    return out
+
+
+def _atomic_write(path: Path, obj, kind: str = "json") -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    os.close(fd)
+    try:
+        if kind == "json":
+            Path(tmp).write_text(json.dumps(obj, sort_keys=True))
+        else:
+            obj.to_csv(tmp, index=False, compression="gzip", float_format="%.9g")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def cache_dir() -> Path:
+    return paths.cache() / "runs"
+
+
+def _cached(run: Run) -> dict | None:
+    f = cache_dir() / f"{run.key()}.json"
+    if not f.is_file():
+        return None
+    try:
+        return json.loads(f.read_text())
+    except json.JSONDecodeError:  # cannot happen with atomic writes; treat as missing
+        return None
+
+
+def _execute_and_store(run: Run) -> dict:
+    res = execute(run, paths.cache() / "trajectories")
+    _atomic_write(cache_dir() / f"{run.key()}.json", res)
+    return res
+
+
+def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True) -> pd.DataFrame:
+    """Execute the runs not yet cached (in parallel) and return every run's result row."""
+    from joblib import Parallel, delayed, parallel_config
+
+    jobs = jobs or int(os.environ.get("JOBS", os.cpu_count() or 1))
+    results = {r: _cached(r) for r in runs}
+    todo = [r for r, v in results.items() if v is None]
+    if todo:
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(runs), initial=len(runs) - len(todo), desc=f"{runs[0].experiment} runs",
+                       unit="run", dynamic_ncols=True)
+        # one BLAS thread per worker (loky's default backend; a cluster backend set by the
+        # caller through joblib.parallel_config is used as it is)
+        from joblib.parallel import get_active_backend
+
+        backend = get_active_backend()[0]
+        cfg = {} if type(backend).__name__ != "LokyBackend" else {"backend": "loky", "inner_max_num_threads": 1}
+        with parallel_config(**cfg):
+            gen = Parallel(n_jobs=jobs, return_as="generator_unordered")(delayed(_execute_and_store)(r) for r in todo)
+            for res in gen:
+                results[Run(**{k: res[k] for k in Run.__dataclass_fields__})] = res
+                if bar is not None:
+                    bar.update(1)
+        if bar is not None:
+            bar.close()
+    rows = [results[r] for r in runs]
+    return pd.DataFrame(rows)
+
+
+def tidy(df: pd.DataFrame) -> pd.DataFrame:
+    """Long format: one row per run and metric (what ``results/runs/*.csv`` hold)."""
+    ids = list(Run.__dataclass_fields__)
+    value_cols = list(metrics.ALL_METRICS) + ["shield_pct"]
+    long = df[ids + value_cols].melt(id_vars=ids, var_name="metric", value_name="value")
+    return long.sort_values(ids + ["metric"], kind="stable").reset_index(drop=True)
+
+
+def write(experiment: str, df: pd.DataFrame) -> Path:
+    RUNS_DIR.mkdir(parents=True, exist_ok=True)
+    path = RUNS_DIR / f"{experiment}.csv"
+    text = tidy(df).to_csv(index=False, lineterminator="\n", float_format="%.10g")
+    if path.is_file() and path.read_text() == text:
+        return path  # unchanged: keep the mtime, so make does not rerun what depends on it
+    fd, tmp = tempfile.mkstemp(dir=RUNS_DIR, suffix=".tmp")
+    os.close(fd)
+    Path(tmp).write_text(text)
+    os.replace(tmp, path)
+    return path
+
+
+def load(experiment: str) -> pd.DataFrame:
+    """Wide table (one row per run) of a committed experiment."""
+    path = RUNS_DIR / f"{experiment}.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing: run `make reproduce` (or `openev reproduce`)")
+    long = pd.read_csv(path, keep_default_na=False, dtype={"model": str})
+    ids = list(Run.__dataclass_fields__)
+    wide = long.pivot_table(index=ids, columns="metric", values="value", aggfunc="first").reset_index()
+    wide.columns.name = None
+    return wide
+
+
+def gains(df: pd.DataFrame, by=("scenario",), candidate=("mpc", "sciml")) -> pd.DataFrame:
+    """Per-seed paired gains [%] of a candidate over the rule-based controller."""
+    base = df[df.controller == "rule_based"]
+    cand = df[(df.controller == candidate[0]) & (df.model == candidate[1])]
+    keys = list(by) + ["seed"]
+    m = base.merge(cand, on=keys + ["variant"] if "variant" not in by else keys, suffixes=("_rb", "_c"))
+    rows = []
+    for _, r in m.iterrows():
+        for k in metrics.GAIN_METRICS:
+            rows.append({**{c: r[c] for c in keys}, "metric": k, "rb": r[f"{k}_rb"], "candidate": r[f"{k}_c"],
+                         "gain_pct": metrics.gain_pct(r[f"{k}_rb"], r[f"{k}_c"])})
+    return pd.DataFrame(rows)
+
+
+def statistics(g: pd.DataFrame) -> pd.DataFrame:
+    """Mean gain, paired Wilcoxon signed-rank, rank-biserial and Holm over all comparisons."""
+    import pingouin as pg
+
+    rows = []
+    for (sc, k), grp in g.groupby(["scenario", "metric"], sort=False):
+        w = pg.wilcoxon(grp["rb"].to_numpy(), grp["candidate"].to_numpy(), alternative="two-sided")
+        rows.append({"scenario": sc, "metric": k, "n": len(grp), "mean_gain_pct": grp["gain_pct"].mean(),
+                     "min_gain_pct": grp["gain_pct"].min(), "p": float(w["p_val"].iloc[0]),
+                     "rbc": float(w["RBC"].iloc[0])})
+    st = pd.DataFrame(rows)
+    reject, p_holm = pg.multicomp(st["p"].to_numpy(), alpha=0.01, method="holm")
+    st["p_holm"], st["significant"] = p_holm, reject
+    return st
+
+
+def reproduce(experiments=("main", "ablation", "sensitivity"), jobs: int | None = None) -> dict[str, Path]:
+    """Run (or take from the cache) every experiment and write ``results/runs/<name>.csv``."""
+    out = {}
+    for e in experiments:
+        out[e] = write(e, run_all(plan(e), jobs))
+    return out
+
+
+def parameter_value(variant: str) -> float:
+    path = variant.partition("*")[0]
+    return get(PlantParams(), path) if path != "guards.t_batt_guard_margin" else float("nan")

@@ -1,0 +1,120 @@
+import numpy as np
+import pytest
+
+from openev import controllers, episode, metrics, scenarios, surrogates
+from openev.episode import Observation
+from openev.params import PlantParams
+from openev.units import c_to_k
+
+P = PlantParams()
+
+
+def obs(t_batt=300.0, t_cab=296.0, co2=700.0, t_amb=303.15, time_s=1000.0, key="C"):
+    x = np.array([0.7, t_batt, t_batt, t_cab, t_cab, co2])
+    sc = scenarios.get(key)
+    return Observation(time_s, x, np.array([0.7, t_batt, t_cab, co2]), np.array([10e3, t_amb, 500.0, 2.0]),
+                       np.full(5, 0.3), sc, P)
+
+
+@pytest.mark.parametrize("key", ["C", "D"])
+def test_rule_based_is_competent_in_the_mild_scenarios(key):
+    """After the pull-down it holds the cabin within +-1.5 K of the setpoint, the pack below
+    its limit and CO2 below its limit."""
+    sc = scenarios.get(key)
+    frame, kpi = episode.run_episode(sc, controllers.RuleBased(), 0)
+    after = frame[frame.time_s >= P.guards.pulldown_s]
+    assert np.abs(after.t_air_K - sc.t_set_K).max() <= 1.5
+    assert frame.t_batt_K.max() < P.guards.t_batt_max_K
+    assert frame.co2_ppm.max() < P.guards.co2_max_ppm
+    assert kpi["violation_s"] == 0.0
+
+
+def test_rule_based_rules():
+    rb = controllers.RuleBased()
+    u = rb.act(obs(t_batt=c_to_k(36.0).item()), None)  # R4/R5: pack above 35 degC -> conditioned
+    assert u[4] == rb.cfg.share_batt and u[2] == 1.0 and u[0] >= rb.cfg.comp_batt
+    u = rb.act(obs(t_batt=c_to_k(39.0).item()), None)  # above the 38 degC guard: battery first
+    assert u[4] == rb.cfg.share_batt_first
+    rb.reset()
+    u = rb.act(obs(co2=1200.0), None)  # R6: CO2 trigger with hysteresis
+    assert u[3] == rb.cfg.fresh_co2
+    assert rb.act(obs(co2=1000.0), None)[3] == rb.cfg.fresh_co2
+    assert rb.act(obs(co2=850.0), None)[3] == rb.cfg.fresh_min
+    rb.reset()
+    cold = rb.act(obs(t_cab=c_to_k(10.0).item(), t_amb=c_to_k(0.0).item(), t_batt=c_to_k(20.0).item()), None)
+    assert cold[0] == 1.0 and cold[1] == 1.0  # heating mode: full demand on a cold cabin
+
+
+def test_shield_guards_fire_and_are_logged():
+    sh = controllers.Shield()
+    u0 = np.zeros(5)
+    u, fired = sh.apply(u0, obs())
+    assert fired == 0 and (u == u0).all()
+    u, fired = sh.apply(u0, obs(co2=1500.0))
+    assert fired == sh.BITS["co2"] and u[3] >= 0.6 and u[1] >= 0.4
+    u, fired = sh.apply(u0, obs(t_batt=c_to_k(39.0).item()))
+    assert fired == sh.BITS["pack"] and u[4] >= 0.5 and u[2] == 1.0
+    u, fired = sh.apply(np.array([0, 0, 0, 0, 1.0]), obs(t_cab=c_to_k(31.5).item()))
+    assert fired == sh.BITS["comfort"] and u[0] >= 0.8 and u[4] <= 0.5
+    _, fired = sh.apply(u0, obs(t_cab=c_to_k(31.5).item(), time_s=100.0))  # still in the pull-down
+    assert fired == 0
+    _, fired = sh.apply(u0, obs(t_batt=c_to_k(-15.0).item(), t_amb=c_to_k(-10.0).item(), t_cab=c_to_k(20.0).item()))
+    assert fired == sh.BITS["pack"]
+
+
+def test_forecaster_is_seeded_and_exact_on_the_current_step():
+    sc = scenarios.get("D")
+    dist = sc.disturbances(3)
+    f1, f2 = controllers.Forecaster(), controllers.Forecaster()
+    f1.reset(sc, 3, dist)
+    f2.reset(sc, 3, dist)
+    a, b = f1.forecast(600), f2.forecast(600)
+    np.testing.assert_array_equal(a, b)
+    assert a.shape == (f1.horizon, 4)
+    np.testing.assert_allclose(a[0], dist.iloc[600:610][["p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ"]].mean())
+    end = f1.forecast(int(sc.duration_s) - 10)  # past the end: last block held
+    assert np.isfinite(end).all()
+    with pytest.raises(RuntimeError, match="reset"):
+        controllers.Forecaster().forecast(0)
+
+
+def test_mpc_is_deterministic_admissible_and_prefers_cooling_a_hot_cabin():
+    model = surrogates.Nominal(P)
+    cfg = controllers.MPCConfig(horizon=10, samples=32, iterations=2, first_iterations=3)
+    sc = scenarios.get("A")
+    out = []
+    for _ in range(2):
+        mpc = controllers.CEMMPC(model, cfg)
+        mpc.reset(sc, 7)
+        o = obs(t_cab=c_to_k(40.0).item(), t_amb=c_to_k(35.0).item(), time_s=0.0, key="A")
+        out.append(np.array([mpc.act(o, None) for _ in range(3)]))
+    np.testing.assert_array_equal(out[0], out[1])
+    assert ((out[0] >= 0) & (out[0] <= 1)).all()
+    assert out[0][:, 0].mean() > 0.5  # a 40 degC cabin: the compressor runs
+    assert set(mpc.step_info()) == {"shield", "cost"}
+
+
+def test_cost_penalises_what_the_metrics_score():
+    o = obs()
+    h = 4
+    xs = np.tile(o.x, (2, h + 1, 1))
+    us = np.full((2, h, 5), 0.3)
+    d = np.tile(o.d, (h, 1))
+    w = controllers.CostWeights()
+    base = controllers.stage_cost(xs, us, o.u_prev, d, o, w)
+    assert base[0] == base[1]
+    for j, delta in (([5], 600.0), ([3, 4], 12.0), ([1], 2.0)):  # CO2, a hot cabin, a cell gradient
+        x2 = xs.copy()
+        x2[1, 1:, j] += delta
+        assert controllers.stage_cost(x2, us, o.u_prev, d, o, w)[1] > base[1]
+    u2 = us.copy()
+    u2[1, :, 0] = 0.9  # more compressor power
+    assert controllers.stage_cost(xs, u2, o.u_prev, d, o, w)[1] > base[1]
+
+
+def test_violations_respect_the_pulldown_allowance():
+    sc = scenarios.get("A")
+    frame, kpi = episode.run_episode(sc, episode.ConstantController([0, 0.2, 0, 0.2, 0]), 0)
+    v = metrics.violations(frame, P)
+    assert not v.cabin[frame.time_s < P.guards.pulldown_s].any()
+    assert v.cabin.any() and kpi["violation_s"] > 0  # no cooling: the cabin stays above 32 degC

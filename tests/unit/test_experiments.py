@@ -1,0 +1,63 @@
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from openev import experiments as ex
+from openev.params import PlantParams
+
+P = PlantParams()
+
+
+def test_plans_have_the_papers_sizes():
+    assert len(ex.plan("main")) == 6 * 15 * 2
+    assert len(ex.plan("ablation")) == 6 * 3 * 5
+    assert len(ex.plan("sensitivity")) == 6 * 2 * 2 * (len(ex.SENSITIVITY_PARAMS) + len(ex.SENSITIVITY_GUARDS))
+    with pytest.raises(ValueError, match="unknown experiment"):
+        ex.plan("everything")
+
+
+def test_variants_perturb_the_plant_or_the_controller_never_both():
+    plant, ctrl = ex.variant_params("cabin.ua_W_K*1.2")
+    assert plant.cabin.ua_W_K == pytest.approx(1.2 * P.cabin.ua_W_K) and ctrl == P
+    plant, ctrl = ex.variant_params("guards.co2_guard_ppm*0.8")
+    assert plant == P and ctrl.guards.co2_guard_ppm == pytest.approx(0.8 * P.guards.co2_guard_ppm)
+    plant, ctrl = ex.variant_params("guards.t_batt_guard_margin*0.8")
+    margin = P.guards.t_batt_max_K - P.guards.t_batt_guard_K
+    assert P.guards.t_batt_max_K - ctrl.guards.t_batt_guard_K == pytest.approx(0.8 * margin)
+    assert ex.variant_params("nominal") == (P, P)
+
+
+def test_keys_change_with_every_field():
+    a = ex.Run("main", "A", "mpc", "sciml", "nominal", 0)
+    others = [ex.Run("main", "A", "mpc", "sciml", "nominal", 1), ex.Run("main", "C", "mpc", "sciml", "nominal", 0),
+              ex.Run("main", "A", "mpc", "oracle", "nominal", 0), ex.Run("x", "A", "mpc", "sciml", "nominal", 0)]
+    assert len({a.key()} | {o.key() for o in others}) == 5
+    assert a.key() == ex.Run("main", "A", "mpc", "sciml", "nominal", 0).key()
+
+
+def test_runs_are_cached_resumed_and_identical_for_any_jobs(tmp_path, monkeypatch):
+    monkeypatch.setenv("OPENEV_CACHE", str(tmp_path))
+    runs = [ex.Run("test", "C", "rule_based", "", "nominal", s) for s in (0, 1)]
+    cols = list(ex.Run.__dataclass_fields__) + ["energy_kWh", "comfort_rmse", "violation_s", "key"]
+    one = ex.run_all(runs, jobs=1, progress=False)[cols]
+    files = sorted((tmp_path / "runs").glob("*.json"))
+    assert len(files) == 2 and not list((tmp_path / "runs").glob("*.tmp"))
+    stamp = [f.stat().st_mtime_ns for f in files]
+    again = ex.run_all(runs, jobs=2, progress=False)[cols]  # from the cache: nothing re-executed
+    assert [f.stat().st_mtime_ns for f in files] == stamp
+    pd.testing.assert_frame_equal(one, again)
+    files[0].unlink()  # an interrupted sweep: one entry missing
+    two = ex.run_all(runs, jobs=2, progress=False)[cols]
+    pd.testing.assert_frame_equal(one, two)  # bit-identical when recomputed by another worker count
+    assert json.loads(files[0].read_text())["energy_kWh"] == one.energy_kWh.iloc[0]
+
+
+def test_statistics_on_a_unanimous_sample():
+    rng = np.random.default_rng(0)
+    rb = rng.uniform(1, 2, 15)
+    g = pd.DataFrame({"scenario": "A", "metric": "energy_kWh", "seed": range(15), "rb": rb, "candidate": 0.8 * rb,
+                      "gain_pct": 20.0})
+    st = ex.statistics(g)
+    assert st.rbc.iloc[0] == 1.0 and st.p.iloc[0] == pytest.approx(2 / 2 ** 15)
