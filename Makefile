@@ -15,7 +15,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: help setup lock data test unit gates energyplus bench reproduce notebooks experiments paper clean
+.PHONY: help setup lock data test unit gates energyplus bench reproduce notebooks experiments fmu paper clean
 
 help:  ## list the targets
 	@grep -E '^[a-zA-Z_%./-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -47,10 +47,18 @@ data: $(STAMP)  ## fetch registry inputs into data/raw, verify every input again
 unit: $(STAMP) data  ## unit tests only (tests/unit)
 	$(PY) -m pytest tests/unit -q
 
-test: $(STAMP) data  ## unit tests and the gate tests (what CI runs)
+# ---------------------------------------------------------------- the FMU plant (build product)
+FMU := build/fmu/openev_plant.fmu
+$(FMU): fmu/src/model.c $(wildcard fmu/include/*.h) src/openev/fmu.py src/openev/params.py src/openev/plant.py \
+        src/openev/reference_cabin.py src/openev/reference_battery.py | $(STAMP)
+	$(PY) -m openev.fmu build
+
+fmu: $(FMU)  ## build the FMI 2.0 co-simulation FMU from fmu/src with gcc (same bytes every build) and validate it
+
+test: $(STAMP) data $(FMU)  ## unit tests and the gate tests (what CI runs)
 	$(PY) -m pytest tests -q
 
-gates: $(STAMP) data  ## run the 13 gates, one line each, and write results/gates.csv
+gates: $(STAMP) data $(FMU)  ## run the 13 gates, one line each, and write results/gates.csv
 	$(PY) -m pytest tests/gates -q -m gate
 
 energyplus: $(STAMP) data  ## re-run EnergyPlus 25.2.0 on data/energyplus/cabin.idf, refresh data/energyplus/outputs.csv
@@ -81,12 +89,23 @@ results/runs/%.csv: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
 $(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv
 $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
 $(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
+$(NB_STAMPS)/08_controllers.done: $(NB_STAMPS)/07_surrogates.done
+$(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv
 
 experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
 
 notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)
 
-reproduce: $(STAMP) data notebooks  ## regenerate every table, figure and value in results/
+reproduce: $(STAMP) data notebooks paper  ## regenerate every table, figure and value in results/, then the paper
+
+# ---------------------------------------------------------------- the paper
+paper: paper/main.pdf  ## build paper/main.pdf with latexmk (fails on undefined references or missing files)
+
+paper/main.pdf: paper/main.tex paper/refs.bib $(wildcard results/values/*.tex results/tables/*.tex results/figures/*.pdf)
+	@command -v latexmk >/dev/null || { echo "latexmk not found: apt-get install latexmk texlive-latex-extra texlive-fonts-recommended"; exit 1; }
+	cd paper && latexmk -pdf -interaction=nonstopmode -halt-on-error -file-line-error main.tex > latexmk.out 2>&1 || { tail -40 latexmk.out; exit 1; }
+	@! grep -E "undefined|Undefined|Missing|not found" paper/main.log | grep -v "^Package hyperref" || { echo "paper/main.log reports undefined references or missing files"; exit 1; }
+	@echo "paper/main.pdf: $$(grep -c '' paper/main.log) log lines, no undefined references"
 
 clean:  ## remove caches (keeps .venv and committed results)
 	rm -rf .cache .pytest_cache

@@ -125,12 +125,39 @@ def mpc_decision_times(scenario_key: str = "E", cycles=("us06",), names=None) ->
     return rows
 
 
+def fmu_step_cost(n_steps: int = 2000) -> list[dict]:
+    """Wall time per 1 s plant step through :class:`openev.fmu.FMUPlant` and the Python plant."""
+    from . import fmu
+    from .episode import PythonPlant
+
+    x0 = np.array([0.8, 303.0, 303.0, 318.0, 325.0, 800.0])
+    u = np.array([0.8, 0.7, 0.5, 0.3, 0.3])
+    d = np.tile([10e3, 308.15, 800.0, 2.0], (n_steps, 1))
+    rows = []
+    try:
+        plants = [("FMU plant step (FMPy)", fmu.FMUPlant(PlantParams())), ("Python plant step (episode)", PythonPlant())]
+    except FileNotFoundError as e:
+        print(f"skipping the FMU: {e}")
+        plants = [("Python plant step (episode)", PythonPlant())]
+    for label, pl in plants:
+        pl.reset(x0)
+        pl.advance(u, d[:10])
+        t0 = time.perf_counter()
+        pl.advance(u, d)
+        s = (time.perf_counter() - t0) / n_steps
+        rows.append({"benchmark": label, "batch": 1, "seconds_per_call": s, "state_steps_per_s": 1.0 / s})
+        if hasattr(pl, "close"):
+            pl.close()
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="shorter timing loops")
     args = ap.parse_args(argv)
     t_min = 0.2 if args.quick else 1.0
     rows = plant_step_throughput(min_time_s=t_min) + prediction_throughput(min_time_s=t_min)
+    rows += fmu_step_cost()
     rows += mpc_decision_times(names=["sciml", "nominal"] if args.quick else None)
     df = pd.DataFrame(rows)
     df["machine"] = f"{platform.processor() or platform.machine()} x{os.cpu_count()}"

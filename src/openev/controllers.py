@@ -201,17 +201,20 @@ class ShieldConfig:
     comp_min_batt: float = 0.6  # G3: pack above its guard: compressor, pump and share floors
     share_min_batt: float = 0.5
     share_min_batt_cold: float = 0.3
-    comfort_margin_K: float = 1.0  # G2: within this of a hard cabin limit after pull-down
-    comp_min_comfort: float = 0.8
+    comfort_margin_K: float = 2.0  # G2: within this of a hard cabin limit (one control step of headroom)
+    comp_min_comfort: float = 0.9
+    fresh_max_comfort: float = 0.3
+    comfort_lead_s: float = 300.0  # G2 acts this long before the pull-down allowance ends
 
 
 class Shield:
     """Auditable guards; :meth:`apply` returns the safe command and a bitmask of guards fired.
 
     G1 CO2      CO2 >= guard: fresh air >= 0.6 and blower >= 0.4
-    G2 comfort  after the pull-down allowance, cabin within 1 K of a hard limit on the wrong
-                side: compressor >= 0.8 and blower >= 0.6 (battery share capped at 0.5
-                unless G3 fires)
+    G2 comfort  from 300 s before the end of the pull-down allowance (so that the cabin is
+                inside its limits when they start to count), cabin within 2 K of a hard limit on the wrong
+                side: compressor >= 0.9, blower >= 0.6, fresh air <= 0.3 (unless G1 fires)
+                and the battery share capped at 0.5 (unless G3 fires)
     G3 pack     pack >= guard in cooling: compressor >= 0.6, pump = 1, battery share >= 0.5;
                 pack <= its low limit in heating: compressor >= 0.6, pump = 1, share >= 0.3
     """
@@ -232,10 +235,12 @@ class Shield:
             u[1] = max(u[1], c.blow_min_guard)
             fired |= self.BITS["co2"]
         pack = (cooling and t_batt >= g.t_batt_guard_K) or (not cooling and t_batt <= g.t_batt_min_K)
-        if obs.time_s >= g.pulldown_s and ((cooling and t_cab >= g.t_cab_max_K - c.comfort_margin_K)
+        if obs.time_s >= g.pulldown_s - c.comfort_lead_s and ((cooling and t_cab >= g.t_cab_max_K - c.comfort_margin_K)
                                           or (not cooling and t_cab <= g.t_cab_min_K + c.comfort_margin_K)):
             u[0] = max(u[0], c.comp_min_comfort)
             u[1] = max(u[1], 0.6)
+            if not fired & self.BITS["co2"]:
+                u[3] = min(u[3], c.fresh_max_comfort)
             if not pack:
                 u[4] = min(u[4], 0.5)
             fired |= self.BITS["comfort"]

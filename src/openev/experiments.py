@@ -3,8 +3,8 @@
 A :class:`Run` is (experiment, scenario, controller, prediction model, parameter variant,
 seed).  :func:`execute` runs one and returns its KPIs; :func:`run_all` runs a list with
 joblib, skipping every run whose result is already in the cache.  The cache key hashes the
-run, the code (every ``src/openev/*.py``) and the trained weights (``results/models``), so
-an edit to either reruns exactly what it can affect.  Entries are written atomically (a
+run, the code a run executes (:data:`RUN_MODULES`) and the trained weights
+(``results/models``), so an edit to either reruns what it can affect.  Entries are written atomically (a
 temporary file renamed into place): an interrupted sweep resumes where it stopped and never
 leaves a partial entry.
 
@@ -70,11 +70,19 @@ class Run:
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
+# the modules a closed-loop run executes (the FMU, the validation references, reporting and
+# the command line cannot change a run's result, so editing them keeps the cache)
+RUN_MODULES = ("battery", "comfort", "controllers", "data", "episode", "experiments", "heatpump", "manifest",
+               "metrics", "mlp", "params", "paths", "plant", "roadload", "scenarios", "surrogate_train",
+               "surrogates", "units")
+
+
 @lru_cache(maxsize=1)
 def code_version() -> str:
-    """sha256 over the library's sources and the trained weights' manifest."""
+    """sha256 over the sources of :data:`RUN_MODULES` and the trained weights' manifest."""
     h = hashlib.sha256()
-    for f in sorted((paths.ROOT / "src" / "openev").glob("*.py")):
+    for name in RUN_MODULES:
+        f = paths.ROOT / "src" / "openev" / f"{name}.py"
         h.update(f.name.encode())
         h.update(f.read_bytes())
     mf = paths.RESULTS / "models" / "MANIFEST.json"
@@ -182,9 +190,10 @@ def _cached(run: Run) -> dict | None:
         return None
 
 
-def _execute_and_store(run: Run) -> dict:
-    res = execute(run, paths.cache() / "trajectories")
-    _atomic_write(cache_dir() / f"{run.key()}.json", res)
+def _execute_and_store(run: Run, root: Path) -> dict:
+    """Worker task; ``root`` is the parent's cache folder (workers may outlive an environment change)."""
+    res = execute(run, Path(root) / "trajectories")
+    _atomic_write(Path(root) / "runs" / f"{run.key()}.json", res)
     return res
 
 
@@ -209,7 +218,7 @@ def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True) -> 
         backend = get_active_backend()[0]
         cfg = {} if type(backend).__name__ != "LokyBackend" else {"backend": "loky", "inner_max_num_threads": 1}
         with parallel_config(**cfg):
-            gen = Parallel(n_jobs=jobs, return_as="generator_unordered")(delayed(_execute_and_store)(r) for r in todo)
+            gen = Parallel(n_jobs=jobs, return_as="generator_unordered")(delayed(_execute_and_store)(r, paths.cache()) for r in todo)
             for res in gen:
                 results[Run(**{k: res[k] for k in Run.__dataclass_fields__})] = res
                 if bar is not None:

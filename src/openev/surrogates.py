@@ -36,7 +36,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from . import battery, plant
+from . import battery, heatpump, plant
 from .episode import CONTROL_DT_S
 from .mlp import MLP, Scaler
 from .params import PlantParams
@@ -77,24 +77,6 @@ def rollout(model, x0, u_seq, d_seq) -> np.ndarray:
     return xs
 
 
-# --------------------------------------------------------------------------- oracle
-class Oracle:
-    """The true plant stepped ``SUBSTEPS`` times under held inputs."""
-
-    name = "oracle"
-
-    def __init__(self, params: PlantParams | None = None):
-        self.params = params or PlantParams()
-
-    def predict(self, x, u, d) -> np.ndarray:
-        x, u, d = plant.validate(x, u, d)
-        x, u, d = _broadcast(x, u, d)
-        x = x.copy()
-        for _ in range(SUBSTEPS):
-            x = plant.step(x, u, d, self.params, check=False)
-        return x
-
-
 # --------------------------------------------------------------------------- nominal
 class Nominal:
     """The plant's balances with nominal closures, in a fused, allocation-light form.
@@ -133,10 +115,7 @@ class Nominal:
         hp, cab = p.heat_pump, p.cabin
         cooling = d[:, 1] >= hp.t_mode_switch_K
         p_comp = u[:, 0] * np.where(cooling, hp.p_comp_max_W, hp.p_heat_max_W)
-        a_c, b_c, a_h, b_h = self.cop_coeffs
-        dt_amb = d[:, 1] - hp.t_cop_ref_K
-        cop = np.where(cooling, np.maximum(a_c + b_c * dt_amb, COP_FLOOR), np.maximum(a_h + b_h * dt_amb, 1.0))
-        q = np.where(cooling, -cop, cop) * p_comp
+        q = np.where(cooling, -1.0, 1.0) * self._cop(d[:, 1], cooling) * p_comp
         p_blow = hp.p_blow_max_W * u[:, 1] ** 3
         p_pump = hp.p_pump_max_W * u[:, 2] ** 3
         m_fresh = u[:, 3] * u[:, 1] * hp.m_blow_max_kg_s + cab.m_inf_kg_s
@@ -149,12 +128,23 @@ class Nominal:
                 "p_blow": p_blow, "p_pump": p_pump, "p_demand": d[:, 0] + p.vehicle.p_aux_W + p_comp + p_blow + p_pump,
                 "g_cs": battery.core_surface_conductance(u[:, 2], p.battery), "m_fresh": m_fresh}
 
+    def _cop(self, t_amb, cooling):
+        """Effective COP: affine in ambient per mode (constant for the nominal model)."""
+        a_c, b_c, a_h, b_h = self.cop_coeffs
+        dt_amb = t_amb - self.params.heat_pump.t_cop_ref_K
+        return np.where(cooling, np.maximum(a_c + b_c * dt_amb, COP_FLOOR), np.maximum(a_h + b_h * dt_amb, 1.0))
+
+    @staticmethod
+    def _limit(q_req, q_max):
+        """Ideal approach limit: the request, up to the limit."""
+        return np.minimum(q_req, np.maximum(q_max, 0.0))
+
     def _delivered(self, h, t_amb, t_air, t_surf):
-        """Cabin and battery HVAC heat [W] under the ideal approach limit."""
+        """Cabin and battery HVAC heat [W] under the approach-temperature limit."""
         sgn = h["sign"]
         t_mix = h["f_fresh"] * t_amb + (1.0 - h["f_fresh"]) * t_air
-        q_cab = sgn * np.minimum(np.abs(h["q_cab"]), np.maximum(h["mcp_blow"] * sgn * (h["t_sup_lim"] - t_mix), 0.0))
-        q_bat = sgn * np.minimum(np.abs(h["q_bat"]), np.maximum(h["g_loop"] * sgn * (h["t_cool_lim"] - t_surf), 0.0))
+        q_cab = sgn * self._limit(np.abs(h["q_cab"]), h["mcp_blow"] * sgn * (h["t_sup_lim"] - t_mix))
+        q_bat = sgn * self._limit(np.abs(h["q_bat"]), h["g_loop"] * sgn * (h["t_cool_lim"] - t_surf))
         return q_cab, q_bat
 
     def closure_directions(self, x, u, d) -> np.ndarray:
@@ -242,6 +232,27 @@ def charge_weights(substeps: int) -> np.ndarray:
         w[m] += 1.0 - a
         w[m + 1] += a
     return w
+
+
+class Oracle(Nominal):
+    """The true plant: its closures (COP law, ``tanh`` saturation) and ten 1 s Euler steps.
+
+    The fused form of :class:`Nominal` with the plant's closures: the same arithmetic as ten
+    calls of :func:`openev.plant.step` (a unit test holds them equal to 1e-12), at half the
+    cost, since the MPC calls it at every sample of every horizon step.
+    """
+
+    name = "oracle"
+
+    def __init__(self, params: PlantParams | None = None):
+        super().__init__(params, substeps=SUBSTEPS)
+
+    def _cop(self, t_amb, cooling):
+        return heatpump.cop(t_amb, self.params.heat_pump)
+
+    @staticmethod
+    def _limit(q_req, q_max):
+        return heatpump.saturate(q_req, q_max)
 
 
 # --------------------------------------------------------------------------- learned models

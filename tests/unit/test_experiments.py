@@ -51,7 +51,8 @@ def test_runs_are_cached_resumed_and_identical_for_any_jobs(tmp_path, monkeypatc
     files[0].unlink()  # an interrupted sweep: one entry missing
     two = ex.run_all(runs, jobs=2, progress=False)[cols]
     pd.testing.assert_frame_equal(one, two)  # bit-identical when recomputed by another worker count
-    assert json.loads(files[0].read_text())["energy_kWh"] == one.energy_kWh.iloc[0]
+    stored = {json.loads(f.read_text())["key"]: json.loads(f.read_text())["energy_kWh"] for f in files}
+    assert [stored[k] for k in one.key] == one.energy_kWh.tolist()
 
 
 def test_statistics_on_a_unanimous_sample():

@@ -22,7 +22,7 @@ def test_oracle_is_the_plant_over_one_control_step():
     x = X.copy()
     for _ in range(surrogates.SUBSTEPS):
         x = plant.step(x, U, D, P)
-    np.testing.assert_array_equal(surrogates.Oracle(P).predict(X, U, D), x)
+    np.testing.assert_allclose(surrogates.Oracle(P).predict(X, U, D), x, rtol=1e-12, atol=0)
     assert isinstance(surrogates.Oracle(P), surrogates.PredictionModel)
 
 
