@@ -59,8 +59,8 @@ def pytest_sessionfinish(session):
     if GATE_FILE.is_file():
         with open(GATE_FILE, newline="") as fh:
             old = list(csv.DictReader(fh))
-    ran = {r["gate"] for r in _records}
-    rows = [r for r in old if r["gate"] not in ran] + _records
+    ran = {(r["gate"], r["check"]) for r in _records}  # a partial run replaces only the checks it made
+    rows = [r for r in old if (r["gate"], r["check"]) not in ran] + _records
     rows.sort(key=lambda r: (r["gate"], r["check"]))
     GATE_FILE.parent.mkdir(parents=True, exist_ok=True)
     with open(GATE_FILE, "w", newline="") as fh:
