@@ -47,11 +47,9 @@ for key in scenarios.SCENARIOS:
         finally:
             plant_fmu.close()
         rows.append({"scenario": key, "controller": name, **k})
-runs_fmu = pd.DataFrame(rows)
-g_fmu = {(r.scenario, m): metrics.gain_pct(r[f"{m}_rb"], r[f"{m}_mpc"])
-         for _, r in runs_fmu.pivot(index="scenario", columns="controller").pipe(
-             lambda w: w.set_axis([f"{a}_{'rb' if b == 'rule_based' else 'mpc'}" for a, b in w.columns], axis=1))
-         .reset_index().iterrows() for m in metrics.GAIN_METRICS}
+runs_fmu = pd.DataFrame(rows).assign(seed=0, variant="nominal",
+                                     model=lambda f: np.where(f.controller == "mpc", "sciml", ""))
+g_fmu = ex.gains(runs_fmu).set_index(["scenario", "metric"]).gain_pct
 main = ex.load("main")
 g_py = ex.gains(main[main.seed == 0]).set_index(["scenario", "metric"]).gain_pct
 tab = pd.DataFrame([{"scenario": s, "metric": m, "gain_fmu_pct": v, "gain_python_pct": g_py[(s, m)],

@@ -46,6 +46,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from . import evaluate
+
+    return evaluate.main(args)
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from . import experiments
 
@@ -80,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 per scenario (>= 6 for statistics)")
     p.add_argument("--scenarios", nargs="*", default=None, help="scenario keys (default: all six)")
     p.add_argument("--out", default="evaluation", help="folder for kpis.csv, gains.csv, stats.csv")
-    p.set_defaults(func=lambda a: __import__("openev.evaluate", fromlist=["main"]).main(a))
+    p.set_defaults(func=_cmd_evaluate)
     p = sub.add_parser("params", help="print the parameter table")
     p.set_defaults(func=_cmd_params)
     args = parser.parse_args(argv)

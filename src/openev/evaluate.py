@@ -79,17 +79,9 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
             rows.append({"scenario": k, "seed": s, "controller": "yours", **_run(ctrl, k, s, plant_kind, p)})
             if progress:
                 print(f"  {k} seed {s}: done", file=sys.stderr)
-    kpis = pd.DataFrame(rows)
-    gains = []
-    for cand in ("yours", "paper_mpc"):
-        m = kpis[kpis.controller == "rule_based"].merge(kpis[kpis.controller == cand], on=["scenario", "seed"],
-                                                          suffixes=("_rb", "_c"))
-        for r in m.itertuples():
-            for k in metrics.GAIN_METRICS:
-                gains.append({"controller": cand, "scenario": r.scenario, "seed": r.seed, "metric": k,
-                              "rb": getattr(r, f"{k}_rb"), "candidate": getattr(r, f"{k}_c"),
-                              "gain_pct": metrics.gain_pct(getattr(r, f"{k}_rb"), getattr(r, f"{k}_c"))})
-    gains = pd.DataFrame(gains)
+    kpis = pd.DataFrame(rows).assign(model="", variant="nominal")
+    gains = pd.concat([experiments.gains(kpis, candidate=(c, "")).assign(controller=c) for c in ("yours", "paper_mpc")],
+                      ignore_index=True)
     table = gains.groupby(["controller", "scenario", "metric"], sort=False).gain_pct.mean().unstack("metric")
     table = table[list(metrics.GAIN_METRICS)].reset_index()
     stats = None

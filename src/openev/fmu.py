@@ -332,24 +332,22 @@ class FMUPlant:
             raise RuntimeError("call reset(x0) before advance()")
         u = np.asarray(u, dtype=float).reshape(plant.N_U)
         d_block = np.asarray(d_block, dtype=float).reshape(-1, plant.N_D)
-        plant.validate(np.zeros(plant.N_X) + [0.5, 300, 300, 300, 300, 500], u, d_block)
+        plant.validate(self._out[:plant.N_X], u, d_block)  # the state the FMU reported last
         s, comp = self._slave, self._slave.component
         self._val_u[:] = u.tolist()
         self._check(s.fmi2SetReal(comp, self._in_u, plant.N_U, self._val_u), "setReal")
         n = len(d_block)
         xs = np.empty((n, plant.N_X))
-        rec = {c: np.empty(n) for c in FLOW_COLUMNS}
-        flow_idx = {c: plant.N_X + j for j, (c, _) in enumerate(FLOW_OUTPUTS)}
+        flows = np.empty((n, len(FLOW_OUTPUTS)))
         for k in range(n):
             self._val_d[:] = d_block[k].tolist()
             self._check(s.fmi2SetReal(comp, self._in_d, plant.N_D, self._val_d), "setReal")
-            out = self._read()
-            for c in FLOW_COLUMNS:
-                rec[c][k] = out[flow_idx[c]]
+            flows[k] = self._read()[plant.N_X:]
             self._check(s.fmi2DoStep(comp, self._t, 1.0, 1), "doStep")
             self._t += 1.0
             xs[k] = self._read()[:plant.N_X]
-        return xs, rec
+        names = [c for c, _ in FLOW_OUTPUTS]
+        return xs, {c: flows[:, names.index(c)] for c in FLOW_COLUMNS}
 
     def close(self) -> None:
         import shutil
