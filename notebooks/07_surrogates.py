@@ -11,7 +11,7 @@
 # %% [markdown]
 # # 07 — Prediction models: nominal, black-box, Koopman, Sci-ML, oracle
 # Training data come from exciting the true plant (open-loop APRBS and randomised closed-loop
-# thermostats) in distribution (0-32 degC, UDDS/HWFET); the test out of distribution is
+# thermostats) in distribution (-25 to 32 degC, UDDS/HWFET); the test out of distribution is
 # hotter (36-45 degC, strong sun) with the aggressive US06 cycle. Every model is scored on
 # 40-step (400 s) open-loop rollouts.  Trained weights: `results/models/` (sha256 in its
 # `MANIFEST.json`).

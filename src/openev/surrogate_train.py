@@ -2,7 +2,9 @@
 
 Data (deterministic from a seed, generated batched on the true plant at the control step):
 
-``id``   in distribution: ambient 0-32 degC, sun 0-900 W/m^2, UDDS or HWFET traction power
+``id``   in distribution: ambient -25-32 degC (winter to summer: the heating COP's roll-off
+         towards the resistive floor below -10 degC is inside the training range),
+         sun 0-900 W/m^2, UDDS or HWFET traction power
 ``ood``  out of distribution: ambient 36-45 degC, sun 700-1000 W/m^2, US06 traction power
 
 Each trajectory starts from a random but physical state (soaked cabin, warm or cool pack,
@@ -38,11 +40,13 @@ HIDDEN = (64, 64)  # hidden widths of both networks (same capacity)
 LAMBDA_RES = 1e-3  # lambda_3: L2 on the standardised residual
 LAMBDA_CO2 = LAMBDA_SOC = 1.0  # lambda_1, lambda_2 (their terms vanish by construction)
 HORIZON = 40  # control steps of the evaluation rollouts
+N_TRAIN_TRAJ = 512  # training trajectories of N_STEPS control steps each
+N_STEPS = 120
 MODELS_DIR = paths.RESULTS / "models"
 KOOPMAN_GRID = ([("poly", 2), ("poly", 3)] + [("rbf", k) for k in (10, 25, 50, 100)])
 
 DISTRIBUTIONS = {
-    "id": dict(t_amb_C=(0.0, 32.0), sun=(0.0, 900.0), cycles=("udds", "hwfet")),
+    "id": dict(t_amb_C=(-25.0, 32.0), sun=(0.0, 900.0), cycles=("udds", "hwfet")),
     "ood": dict(t_amb_C=(36.0, 45.0), sun=(700.0, 1000.0), cycles=("us06",)),
 }
 
@@ -143,10 +147,10 @@ def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParam
 
 def datasets(seed: int = SEED, params: PlantParams | None = None) -> dict[str, Dataset]:
     """The four data sets: training, validation (model selection), ID test and OOD test."""
-    return {"train": generate("id", 384, 120, seed, params),
-            "val": generate("id", 64, 120, seed + 1, params),
-            "test_id": generate("id", 64, 120, seed + 2, params),
-            "test_ood": generate("ood", 64, 120, seed + 3, params)}
+    return {"train": generate("id", N_TRAIN_TRAJ, N_STEPS, seed, params),
+            "val": generate("id", 64, N_STEPS, seed + 1, params),
+            "test_id": generate("id", 64, N_STEPS, seed + 2, params),
+            "test_ood": generate("ood", 64, N_STEPS, seed + 3, params)}
 
 
 # --------------------------------------------------------------------------- training

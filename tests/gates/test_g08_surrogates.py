@@ -16,8 +16,8 @@ P = PlantParams()
 @pytest.fixture(scope="module")
 def scores():
     models = st.load_all(P)  # the committed weights, sha256-checked
-    sets = {"train": st.generate("id", 384, 120, st.SEED, P), "test_id": st.generate("id", 8, 40, st.SEED + 2, P),
-            "test_ood": st.generate("ood", 64, 120, st.SEED + 3, P)}
+    sets = {"train": st.generate("id", st.N_TRAIN_TRAJ, st.N_STEPS, st.SEED, P), "test_id": st.generate("id", 8, 40, st.SEED + 2, P),
+            "test_ood": st.generate("ood", 64, st.N_STEPS, st.SEED + 3, P)}
     ev = st.evaluate({k: models[k] for k in ("blackbox", "koopman", "sciml")}, sets, P)
     return ev[ev.split == "ood"].set_index("model")
 
