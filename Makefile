@@ -15,7 +15,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: help setup lock data test unit gates energyplus bench reproduce notebooks experiments fmu paper clean
+.PHONY: help setup lock data test unit gates energyplus bench reproduce notebooks experiments design fmu paper clean
 
 help:  ## list the targets
 	@grep -E '^[a-zA-Z_%./-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -89,10 +89,13 @@ results/runs/%.csv: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
 $(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv
 $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
 $(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
-$(NB_STAMPS)/08_controllers.done: $(NB_STAMPS)/07_surrogates.done
+$(NB_STAMPS)/08_controllers.done: $(NB_STAMPS)/07_surrogates.done | results/runs/design.csv
 $(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv
 
 experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
+
+design: $(NB_STAMPS)/07_surrogates.done | $(STAMP)  ## how the MPC was chosen: design steps on development seeds -> results/runs/design.csv
+	$(VENV)/bin/openev reproduce design
 
 notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)
 

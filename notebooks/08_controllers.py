@@ -15,15 +15,18 @@
 # pack, and the shield's interventions. Both controllers see the same disturbances; the MPC
 # gets the shared forecaster's preview.
 #
+# The second part shows how the MPC was chosen, on development seeds disjoint from the
+# evaluation seeds: `results/runs/design.csv` (`make design`, not rerun by `make reproduce`).
+#
 # Outputs: `results/figures/fig08_closed_loop.{pdf,png}`, `results/tables/tab09_closed_loop_E.{csv,tex}`,
-# `results/values/controllers.tex`.
+# `results/tables/tab10c_mpc_design.{csv,tex}`, `results/values/controllers.tex`.
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import controllers, episode, metrics, report, scenarios, surrogate_train as st
+from openev import controllers, episode, experiments as ex, metrics, report, scenarios, surrogate_train as st
 from openev.params import PlantParams
 from openev.units import k_to_c
 
@@ -91,3 +94,37 @@ report.write_values("controllers", {
     "CtlEGainHealth": (g["health_pct"], ".1f"),
     "CtlEShieldPct": (100 * float((shield > 0).mean()), ".0f"),
 })
+
+# %% [markdown]
+# ## How the MPC was chosen (development seeds 100-104)
+# Each step adds one design choice to the one above it (`experiments.DESIGN_STEPS`): the
+# first cost weights with a plain CEM; structured proposals with one input at a bound;
+# coordinate-step proposals; the pump floor R4 also keeps; the selected weights (the
+# paper's MPC).  Per step: of the 30 scenario x metric cells, how many have a positive mean
+# gain and how many are positive on every development seed, and the worst cell.
+
+# %%
+design = ex.load("design")
+rb = design[design.controller == "rule_based"]
+rows = []
+for step in ex.DESIGN_STEPS:
+    cand = design[design.variant == f"design:{step}"].assign(variant="nominal")
+    gd = ex.gains(pd.concat([rb, cand]))
+    cell = gd.groupby(["scenario", "metric"]).gain_pct.agg(["mean", "min"]).reset_index()
+    w = cell.loc[cell["mean"].idxmin()]
+    rows.append({"step": step, "cells_mean_positive": int((cell["mean"] > 0).sum()),
+                 "cells_all_seeds_positive": int((cell["min"] > 0).sum()), "cells": len(cell),
+                 "worst_mean_gain_pct": float(w["mean"]), "worst_cell": f"{report.latex_escape(w.scenario)}/{metrics.LABELS[w.metric]}",
+                 "worst_seed_gain_pct": float(cell["min"].min())})
+sel = pd.DataFrame(rows)
+report.save_table(sel, "tab10c_mpc_design", formats={"worst_mean_gain_pct": ".1f", "worst_seed_gain_pct": ".1f"},
+                  tex_columns={"step": "design step", "cells_mean_positive": "mean $>0$",
+                               "cells_all_seeds_positive": "every seed $>0$", "cells": "cells",
+                               "worst_mean_gain_pct": "worst mean [\\%]", "worst_cell": "worst cell",
+                               "worst_seed_gain_pct": "worst seed [\\%]"}, raw_latex=("worst_cell",))
+report.write_values("design", {"DesignSeeds": (len(ex.DESIGN_SEEDS), "d"), "DesignSeedFirst": (min(ex.DESIGN_SEEDS), "d"),
+                               "DesignSeedLast": (max(ex.DESIGN_SEEDS), "d"),
+                               "DesignPlainPositive": (int(sel.iloc[0].cells_mean_positive), "d"),
+                               "DesignSelectedPositive": (int(sel.iloc[-1].cells_mean_positive), "d"),
+                               "DesignSelectedAllSeeds": (int(sel.iloc[-1].cells_all_seeds_positive), "d")})
+sel

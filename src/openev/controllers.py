@@ -173,9 +173,12 @@ class CostWeights:
     ``co2``      per unit of rebreathed fraction (the health dose) plus ``co2_viol`` per
                  (100 ppm)^2 above ``co2_soft_ppm`` (keeps the peak down)
     ``move``     per ||u_k - u_{k-1}||^2
+
+    The values were chosen on development seeds 100-104, disjoint from the evaluation seeds
+    0-14 (:mod:`openev.tuning` records the selection, ``results/tables/tab10c_mpc_design``).
     """
 
-    energy: float = 400.0
+    energy: float = 800.0
     t_batt: float = 10.0
     t_batt_soft_K: float = c_to_k(35.0).item()
     t_batt_soft_min_K: float = c_to_k(5.0).item()
@@ -184,11 +187,11 @@ class CostWeights:
     grad_viol: float = 20.0
     grad_soft_K: float = 1.0
     soh: float = 0.2
-    pmv: float = 2.0
-    pmv_viol: float = 4.0
-    co2: float = 200.0
+    pmv: float = 5.0
+    pmv_viol: float = 60.0
+    co2: float = 100.0
     co2_viol: float = 2.0
-    co2_soft_ppm: float = 800.0
+    co2_soft_ppm: float = 750.0
     move: float = 0.2
 
 
@@ -201,6 +204,7 @@ class ShieldConfig:
     comp_min_batt: float = 0.6  # G3: pack above its guard: compressor, pump and share floors
     share_min_batt: float = 0.5
     share_min_batt_cold: float = 0.3
+    share_min_batt_cold_late: float = 0.5  # G3 in the last comfort_lead_s of the allowance, pack still too cold
     comfort_margin_K: float = 2.0  # G2: within this of a hard cabin limit (one control step of headroom)
     comp_min_comfort: float = 0.9
     fresh_max_comfort: float = 0.3
@@ -216,7 +220,9 @@ class Shield:
                 side: compressor >= 0.9, blower >= 0.6, fresh air <= 0.3 (unless G1 fires)
                 and the battery share capped at 0.5 (unless G3 fires)
     G3 pack     pack >= guard in cooling: compressor >= 0.6, pump = 1, battery share >= 0.5;
-                pack <= its low limit in heating: compressor >= 0.6, pump = 1, share >= 0.3
+                pack <= its low limit in heating: compressor >= 0.6, pump = 1, share >= 0.3, and
+                from 300 s before the end of the pull-down allowance (when the low limit starts
+                to count) full compressor and share >= 0.5, so that the pack is above the limit in time
     """
 
     BITS = {"co2": 1, "comfort": 2, "pack": 4}
@@ -245,9 +251,11 @@ class Shield:
                 u[4] = min(u[4], 0.5)
             fired |= self.BITS["comfort"]
         if pack:
-            u[0] = max(u[0], c.comp_min_batt)
+            late_cold = not cooling and obs.time_s >= g.pulldown_s - c.comfort_lead_s
+            u[0] = 1.0 if late_cold else max(u[0], c.comp_min_batt)
             u[2] = 1.0
-            u[4] = max(u[4], c.share_min_batt if cooling else c.share_min_batt_cold)
+            u[4] = max(u[4], c.share_min_batt if cooling else
+                       (c.share_min_batt_cold_late if late_cold else c.share_min_batt_cold))
             fired |= self.BITS["pack"]
         return np.clip(u, 0.0, 1.0), fired
 
@@ -288,6 +296,32 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarra
 
 
 # --------------------------------------------------------------------------- CEM-MPC
+def structured_proposals(mean: np.ndarray, lo: np.ndarray, c: "MPCConfig") -> np.ndarray:
+    """Deterministic candidate plans added to each CEM iteration's random samples.
+
+    With ``bound_proposals``: the mean plan with one input held at its lower or upper bound
+    over the whole horizon (thermal optima often sit on a bound -- full compressor in a
+    pull-down, the fresh-air floor in a cold cabin -- which random perturbations of a
+    six-block plan rarely reach in every block at once).  With ``step_proposals > 0``: the
+    mean with one input shifted by +-that amount over the horizon (a coordinate step).
+    Returns ``[M, H, 5]``, ``M`` = 10 per kind enabled.
+    """
+    out = []
+    base = np.clip(mean, lo, 1.0)
+    for j in range(N_U):
+        if c.bound_proposals:
+            for bound in (lo[j], 1.0):
+                p = base.copy()
+                p[:, j] = bound
+                out.append(p)
+        if c.step_proposals > 0.0:
+            for sgn in (-1.0, 1.0):
+                p = base.copy()
+                p[:, j] = np.clip(p[:, j] + sgn * c.step_proposals, lo[j], 1.0)
+                out.append(p)
+    return np.array(out).reshape(-1, *mean.shape)
+
+
 def _block_mean(a: np.ndarray, block: int) -> np.ndarray:
     """Means of ``a[H, ...]`` over consecutive blocks of ``block`` rows (last block shorter)."""
     n = -(-len(a) // block)
@@ -305,18 +339,28 @@ class MPCConfig:
     smoothing: float = 0.2  # new mean = (1 - a) elite mean + a old mean
     block: int = 5  # sampled perturbations are constant over blocks of this many steps
     fresh_min: float = 0.2  # minimum outside-air fraction (the production floor R6 also keeps)
+    pump_min: float = 0.3  # minimum coolant pump command (the idle circulation R4 also keeps)
     first_iterations: int = 8  # iterations of the very first decision (no warm start yet)
+    bound_proposals: bool = True  # each iteration, also try the mean with one input held at a bound
+    step_proposals: float = 0.1  # ... and the mean with one input shifted by +-this over the horizon
     weights: CostWeights = field(default_factory=CostWeights)
+
+    def __post_init__(self):
+        n_struct = 2 + 2 * N_U * (int(self.bound_proposals) + int(self.step_proposals > 0.0))
+        if self.samples < n_struct + self.elites:
+            raise ValueError(f"samples={self.samples} leaves too few random plans: need at least "
+                             f"{n_struct} structured candidates + {self.elites} elites")
 
 
 class CEMMPC:
     """Receding-horizon cross-entropy planner over any :class:`PredictionModel`, shielded.
 
     Each control step: sample ``samples`` plans ``[H, 5]`` from a Gaussian around the mean
-    (the previous plan shifted by one step), clip to [0, 1], roll them out with the
-    prediction model on the forecast, keep the ``elites`` cheapest, refit mean and standard
-    deviation, ``iterations`` times; apply the first command of the best plan through the
-    :class:`Shield`.  The mean plan and the previous best, shifted, are always candidates.
+    (the previous plan shifted by one step), clip to the actuator envelope, roll them out
+    with the prediction model on the forecast, keep the ``elites`` cheapest, refit mean and
+    standard deviation, ``iterations`` times; apply the first command of the best plan
+    through the :class:`Shield`.  The mean plan, the previous best (shifted) and the
+    :func:`structured_proposals` of the current mean are always among the candidates.
     """
 
     def __init__(self, model, config: MPCConfig | None = None, shield: Shield | None = None,
@@ -354,12 +398,15 @@ class CEMMPC:
         n_blocks = -(-h // c.block)
         lo = np.zeros(N_U)
         lo[3] = c.fresh_min
+        lo[2] = c.pump_min
         iters = c.first_iterations if obs.time_s == 0 else c.iterations
         for it in range(iters):
             noise = np.repeat(self.rng.standard_normal((c.samples, n_blocks, N_U)), c.block, axis=1)[:, :h]
             plans = np.clip(mean + sigma * noise, lo, 1.0)
             plans[0] = np.clip(mean, lo, 1.0)
             plans[1] = np.clip(best_plan, lo, 1.0)
+            props = structured_proposals(mean, lo, c)
+            plans[2:2 + len(props)] = props
             xs = surrogates.rollout(self.model, x0, plans, dd)
             j = stage_cost(xs, plans, obs.u_prev, d, obs, c.weights)
             j = np.where(np.isfinite(j), j, np.inf)

@@ -26,6 +26,9 @@ Experiments
 ``ablation``     the same MPC with each of the five prediction models, six scenarios x 3 seeds
 ``sensitivity``  +-20 % one at a time on the plant parameters that matter and on the shield's
                  guard margins, controllers designed on the nominal set, six scenarios x 1 seed
+``design``       how the MPC was chosen, on development seeds 100-104 (disjoint from the
+                 evaluation seeds): each step of :data:`DESIGN_STEPS` adds one design choice,
+                 variant ``design:<step>``; not part of ``make reproduce`` (``make design``)
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ import hashlib
 import json
 import os
 import tempfile
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -53,6 +56,17 @@ SENSITIVITY_PARAMS = ("cabin.c_air_J_K", "cabin.c_trim_J_K", "cabin.ua_W_K", "ca
                       "battery.ha_W_K", "battery.c_core_J_K")
 SENSITIVITY_GUARDS = ("guards.co2_guard_ppm", "guards.t_batt_guard_margin")
 FACTORS = (0.8, 1.2)
+DESIGN_SEEDS = tuple(range(100, 105))
+# the first cost weights (before the selection) and the path to the paper's MPC
+FIRST_WEIGHTS = controllers.CostWeights(energy=400.0, pmv=2.0, pmv_viol=4.0, co2=200.0, co2_soft_ppm=800.0)
+_PLAIN = controllers.MPCConfig(weights=FIRST_WEIGHTS, bound_proposals=False, step_proposals=0.0, pump_min=0.0)
+DESIGN_STEPS = {
+    "plain": _PLAIN,
+    "bounds": replace(_PLAIN, bound_proposals=True),
+    "steps": replace(_PLAIN, bound_proposals=True, step_proposals=0.1),
+    "pump_floor": replace(_PLAIN, bound_proposals=True, step_proposals=0.1, pump_min=0.3),
+    "selected": controllers.MPCConfig(),
+}
 RUNS_DIR = paths.RESULTS / "runs"
 
 
@@ -100,7 +114,7 @@ def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
     kelvin cannot sensibly be scaled by 20 %).
     """
     nominal = PlantParams()
-    if variant == "nominal":
+    if variant == "nominal" or variant.startswith("design:"):
         return nominal, nominal
     path, _, fac = variant.partition("*")
     factor = float(fac)
@@ -126,7 +140,11 @@ def plan(experiment: str) -> list[Run]:
         variants = [f"{p}*{f}" for p in SENSITIVITY_PARAMS + SENSITIVITY_GUARDS for f in FACTORS]
         return [Run("sensitivity", s, c, m, v, seed) for v in variants for s in keys for seed in SENSITIVITY_SEEDS
                 for c, m in (("rule_based", ""), ("mpc", "sciml"))]
-    raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation or sensitivity")
+    if experiment == "design":
+        return ([Run("design", s, "rule_based", "", "nominal", seed) for s in keys for seed in DESIGN_SEEDS]
+                + [Run("design", s, "mpc", "sciml", f"design:{step}", seed) for step in DESIGN_STEPS
+                   for s in keys for seed in DESIGN_SEEDS])
+    raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation, sensitivity or design")
 
 
 @lru_cache(maxsize=1)
@@ -143,7 +161,13 @@ def make_controller(run: Run):
         models = _models()
         if run.model not in models:
             raise ValueError(f"unknown prediction model {run.model!r}; choose one of {list(models)}")
-        return controllers.CEMMPC(models[run.model], controllers.MPCConfig())
+        cfg = controllers.MPCConfig()
+        if run.variant.startswith("design:"):
+            step = run.variant.removeprefix("design:")
+            if step not in DESIGN_STEPS:
+                raise ValueError(f"unknown design step {step!r}; choose one of {list(DESIGN_STEPS)}")
+            cfg = DESIGN_STEPS[step]
+        return controllers.CEMMPC(models[run.model], cfg)
     raise ValueError(f"unknown controller {run.controller!r}; choose rule_based or mpc")
 
 
