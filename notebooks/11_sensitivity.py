@@ -59,7 +59,12 @@ report.save_figure(fig, "fig11_sensitivity")
 
 # %%
 worst = g.groupby(["variant", "metric"]).gain_pct.mean()
+cells = g.groupby(["variant", "scenario", "metric"]).gain_pct.mean()  # what gate G11 counts
+neg = cells[cells <= 0].reset_index()
+co2_e = int(((neg.scenario == "E") & (neg.metric == "co2_max_ppm")).sum())
 report.write_values("sensitivity", {"SensVariants": (g.variant.nunique(), "d"),
+                                    "SensCells": (int(len(cells)), "d"), "SensCellsPositive": (int((cells > 0).sum()), "d"),
+                                    "SensCellsNegativeCoE": (co2_e, "d"),
                                     "SensWorstMeanGain": (float(worst.min()), ".1f"),
                                     "SensPositive": (int((worst > 0).sum()), "d"),
                                     "SensComparisons": (int(len(worst)), "d")})

@@ -14,6 +14,7 @@ CLAIM9 = "shielded Sci-ML MPC beats rule-based in all 30 scenario x metric means
 CLAIM10 = "all 30 comparisons: Holm-corrected Wilcoxon p < 0.01 and rank-biserial = 1.0 (15 seeds)"
 CLAIM11 = "every gain stays positive under every +-20 % perturbation"
 CLAIM13 = "zero hard-constraint violations under the shield; sampled runs re-run exactly"
+EXPERIMENTS = ("main", "ablation", "sensitivity", "design")
 
 
 @pytest.fixture(scope="module")
@@ -31,8 +32,6 @@ def _worst(df, col):
     return f"{r['scenario']}/{r['metric']}"
 
 
-@pytest.mark.xfail(strict=True, reason="measured 26/30: the MPC trades comfort for energy in A, REAL_hot and "
-                   "REAL_cold and spends more energy in the cold start (see results/tables/tab10_main_gains)")
 def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     n_pos = int((stats.mean_gain_pct > 0).sum())
     neg = stats[stats.mean_gain_pct <= 0]
@@ -43,7 +42,10 @@ def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="follows G09: the comparisons the MPC loses or splits are not unanimous")
+@pytest.mark.xfail(strict=True, reason="measured 28/30: the CO2 peaks of A and E come at the end of the trip, with "
+                   "both controllers near the fresh-air floor, at (E) or far below (A, one occupant) the MPC's soft "
+                   "CO2 limit, where its cost barely separates them; the lower mean peak is not unanimous across "
+                   "seeds (see results/tables/tab10_main_gains)")
 def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert set(stats.n) == {len(ex.MAIN_SEEDS)}
     good = (stats.p_holm < 0.01) & (stats.rbc == 1.0)
@@ -53,8 +55,10 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="inherits G09: the scenario-metric pairs the MPC loses on nominal parameters "
-                   "stay negative under perturbation (all 110 variant-metric means over scenarios are positive)")
+@pytest.mark.xfail(strict=True, reason="measured 639/660 (all 110 variant-metric means over scenarios positive): "
+                   "16 of the 21 exceptions are E's CO2 peak, marginal on nominal parameters; the others are A's "
+                   "tiny pack gradient (3) and the comfort of A and REAL_hot with a 20 % weaker cooling COP (2) "
+                   "(results/tables/tab12_sensitivity)")
 def test_g11_gains_stay_positive_under_perturbation(gate):
     sens = ex.load("sensitivity")
     g = ex.gains(sens, by=("variant", "scenario"))
@@ -68,7 +72,7 @@ def test_g11_gains_stay_positive_under_perturbation(gate):
 
 
 def test_g13_shielded_mpc_never_violates_a_hard_limit(gate):
-    frames = [ex.load(e) for e in ("main", "ablation", "sensitivity")]
+    frames = [ex.load(e) for e in EXPERIMENTS]
     mpc = pd.concat([f[f.controller == "mpc"] for f in frames])
     total = float(mpc.violation_s.sum())
     rb = pd.concat([f[f.controller == "rule_based"] for f in frames])
@@ -82,12 +86,12 @@ def test_g13_sampled_runs_reproduce_exactly(gate):
     """One run or more of every experiment, drawn with a fixed seed, re-run from scratch."""
     rng = np.random.default_rng(20261212)
     sample = []
-    for e in ("main", "ablation", "sensitivity"):
+    for e in EXPERIMENTS:
         plan = ex.plan(e)
         fast = [r for r in plan if r.model != "oracle" and r.scenario in ("A", "C", "E", "REAL_hot")]
         sample.append(fast[int(rng.integers(len(fast)))])
     sample.append(ex.Run("main", "C", "rule_based", "", "nominal", int(rng.integers(15))))
-    committed_runs = {e: ex.load(e) for e in ("main", "ablation", "sensitivity")}
+    committed_runs = {e: ex.load(e) for e in EXPERIMENTS}
     worst = 0.0
     for run in sample:
         fresh = ex.execute(run)

@@ -52,8 +52,6 @@ def test_every_scenario_runs_on_the_fmu(gate):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="measured 26/30 on the FMU (seed 0): the same comfort/energy trade-offs "
-                   "as on the Python plant, plus E's CO2 peak (results/tables/tab02_fmu_gains)")
 def test_all_gains_are_positive_on_the_fmu(gate):
     tab = pd.read_csv(paths.TABLES / "tab02_fmu_gains.csv")
     n_pos = int((tab.gain_fmu_pct > 0).sum())
