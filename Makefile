@@ -89,17 +89,23 @@ results/runs/%.csv: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
 $(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv
 $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
 $(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
-$(NB_STAMPS)/08_controllers.done: $(NB_STAMPS)/07_surrogates.done | results/runs/design.csv
+# notebook 08 also reads the committed results/runs/design.csv, which only `make design` rewrites
+$(NB_STAMPS)/08_controllers.done: $(NB_STAMPS)/07_surrogates.done
 $(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv
 
 experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
 
 design: $(NB_STAMPS)/07_surrogates.done | $(STAMP)  ## how the MPC was chosen: design steps on development seeds -> results/runs/design.csv
 	$(VENV)/bin/openev reproduce design
+	rm -f $(NB_STAMPS)/08_controllers.done
 
 notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)
 
-reproduce: $(STAMP) data notebooks paper  ## regenerate every table, figure and value in results/, then the paper
+# the notebooks and experiments run JOBS at a time (independent notebooks side by side: the
+# surrogate training of notebook 07 overlaps the validation notebooks); the paper comes last
+reproduce: $(STAMP) data  ## regenerate every table, figure and value in results/, then the paper
+	$(MAKE) --no-print-directory -j$(JOBS) notebooks
+	$(MAKE) --no-print-directory paper
 
 # ---------------------------------------------------------------- the paper
 paper: paper/main.pdf  ## build paper/main.pdf with latexmk (fails on undefined references or missing files)

@@ -104,6 +104,8 @@ report.write_values("controllers", {
 # gain and how many are positive on every development seed, and the worst cell.
 
 # %%
+if not (ex.RUNS_DIR / "design.csv").is_file():
+    raise FileNotFoundError("results/runs/design.csv is missing: run `make design` (about 8 min)")
 design = ex.load("design")
 rb = design[design.controller == "rule_based"]
 rows = []
