@@ -322,6 +322,15 @@ def structured_proposals(mean: np.ndarray, lo: np.ndarray, c: "MPCConfig") -> np
     return np.array(out).reshape(-1, *mean.shape)
 
 
+def fresh_flow_floor(plans: np.ndarray, q_min: float) -> np.ndarray:
+    """Raise the commands ``plans[..., 5]`` in place so that the outside-air flow, blower x fresh fraction
+    (in units of the blower's maximum flow), is at least ``q_min``: blower first to ``q_min``,
+    then the fresh fraction to ``q_min / blower``."""
+    plans[..., 1] = np.maximum(plans[..., 1], q_min)
+    plans[..., 3] = np.minimum(np.maximum(plans[..., 3], q_min / plans[..., 1]), 1.0)
+    return plans
+
+
 def _block_mean(a: np.ndarray, block: int) -> np.ndarray:
     """Means of ``a[H, ...]`` over consecutive blocks of ``block`` rows (last block shorter)."""
     n = -(-len(a) // block)
@@ -340,12 +349,17 @@ class MPCConfig:
     block: int = 5  # sampled perturbations are constant over blocks of this many steps
     fresh_min: float = 0.2  # minimum outside-air fraction (the production floor R6 also keeps)
     pump_min: float = 0.3  # minimum coolant pump command (the idle circulation R4 also keeps)
+    # minimum outside-air flow as a fraction of the blower's maximum flow (ventilation codes set
+    # an outside-air rate, not a fraction): 0.22 = the production floor at full blower + 10 %
+    fresh_flow_min: float = 0.22
     first_iterations: int = 8  # iterations of the very first decision (no warm start yet)
     bound_proposals: bool = True  # each iteration, also try the mean with one input held at a bound
     step_proposals: float = 0.1  # ... and the mean with one input shifted by +-this over the horizon
     weights: CostWeights = field(default_factory=CostWeights)
 
     def __post_init__(self):
+        if not 0.0 <= self.fresh_flow_min <= 1.0:
+            raise ValueError(f"fresh_flow_min={self.fresh_flow_min} must lie in [0, 1] (a fraction of the blower's maximum flow)")
         n_struct = 2 + 2 * N_U * (int(self.bound_proposals) + int(self.step_proposals > 0.0))
         if self.samples < n_struct + self.elites:
             raise ValueError(f"samples={self.samples} leaves too few random plans: need at least "
@@ -407,6 +421,8 @@ class CEMMPC:
             plans[1] = np.clip(best_plan, lo, 1.0)
             props = structured_proposals(mean, lo, c)
             plans[2:2 + len(props)] = props
+            if c.fresh_flow_min > 0.0:
+                fresh_flow_floor(plans, c.fresh_flow_min)
             xs = surrogates.rollout(self.model, x0, plans, dd)
             j = stage_cost(xs, plans, obs.u_prev, d, obs, c.weights)
             j = np.where(np.isfinite(j), j, np.inf)

@@ -65,6 +65,11 @@ DESIGN_STEPS = {
     "bounds": replace(_PLAIN, bound_proposals=True),
     "steps": replace(_PLAIN, bound_proposals=True, step_proposals=0.1),
     "pump_floor": replace(_PLAIN, bound_proposals=True, step_proposals=0.1, pump_min=0.3),
+    "weights": replace(controllers.MPCConfig(), fresh_flow_min=0.0),
+    # the last step, an outside-air flow floor: the production floor's flow at full blower
+    # (0.20), the selected 0.22, and 0.25 as the alternative above it
+    "air_floor_0.20": replace(controllers.MPCConfig(), fresh_flow_min=0.20),
+    "air_floor_0.25": replace(controllers.MPCConfig(), fresh_flow_min=0.25),
     "selected": controllers.MPCConfig(),
 }
 RUNS_DIR = paths.RESULTS / "runs"

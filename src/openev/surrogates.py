@@ -169,15 +169,39 @@ class Nominal:
         x, u, d = _broadcast(np.asarray(x, float), np.asarray(u, float), np.asarray(d, float))
         return self._predict(x, u, d)[0]
 
+    def _inputs(self, u, d):
+        """:meth:`_hvac` plus the other state-independent terms of a step (any leading shape
+        ``[..., 5]``, ``[..., 4]``: a rollout computes them for its whole horizon at once)."""
+        cab = self.params.cabin
+        lead = u.shape[:-1]
+        h = self._hvac(u.reshape(-1, plant.N_U), d.reshape(-1, plant.N_D))
+        q_sol, q_occ = cab.solar_aperture_m2 * d[..., 2].ravel(), d[..., 3].ravel() * cab.q_occ_W
+        h["g_air"] = cab.ua_W_K + h["m_fresh"] * cab.cp_air_J_kgK
+        h["gain_air"] = h["p_blow"] + q_occ + (1.0 - cab.beta_trim) * q_sol
+        h["gain_trim"] = cab.beta_trim * q_sol
+        h["t_amb"], h["n_occ"] = d[..., 1].ravel(), d[..., 3].ravel()
+        return {k: v.reshape(lead) for k, v in h.items()}
+
+    def rollout(self, x0, u_seq, d_seq) -> np.ndarray:
+        """:func:`rollout` with the state-independent terms computed once for the horizon."""
+        x = np.atleast_2d(np.asarray(x0, dtype=float))
+        pre = self._inputs(np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1))  # [H, B]
+        xs = np.empty((len(x), u_seq.shape[1] + 1, plant.N_X))
+        xs[:, 0] = x
+        for k in range(u_seq.shape[1]):
+            x = self._advance(x, {n: v[k] for n, v in pre.items()})[0]
+            xs[:, k + 1] = x
+        return xs
+
     def _predict(self, x, u, d):
         """Next state and the HVAC heats of the first substep (Sci-ML's closure directions)."""
+        return self._advance(x, self._inputs(u, d))
+
+    def _advance(self, x, h):
+        """One control step from ``x[B, 6]`` with the step's :meth:`_inputs` ``h``."""
         p = self.params
-        b, cab, air = p.battery, p.cabin, p.air
-        h = self._hvac(u, d)
-        t_amb, q_sol, q_occ = d[:, 1], cab.solar_aperture_m2 * d[:, 2], d[:, 3] * cab.q_occ_W
-        g_air = cab.ua_W_K + h["m_fresh"] * cab.cp_air_J_kgK
-        gain_air = h["p_blow"] + q_occ + (1.0 - cab.beta_trim) * q_sol
-        gain_trim = cab.beta_trim * q_sol
+        b, cab = p.battery, p.cabin
+        t_amb, g_air, gain_air, gain_trim = h["t_amb"], h["g_air"], h["gain_air"], h["gain_trim"]
         soc0 = x[:, 0]
         soc, t_core, t_surf, t_air, t_trim = (x[:, j].copy() for j in range(5))
         dt = self.dt
@@ -200,7 +224,7 @@ class Nominal:
         out = np.empty_like(x)
         out[:, 0] = np.clip(soc, 0.0, 1.0)
         out[:, 1], out[:, 2], out[:, 3], out[:, 4] = t_core, t_surf, t_air, t_trim
-        out[:, 5] = self.co2(x[:, 5], h["m_fresh"], d[:, 3])
+        out[:, 5] = self.co2(x[:, 5], h["m_fresh"], h["n_occ"])
         return out, q_first
 
     def co2(self, c0, m_fresh, n_occ):
@@ -313,13 +337,42 @@ class SciML:
 
     def _forward(self, z):
         net = self.net
-        h = np.tanh(z @ self._w0 + self._b0)
+        a0 = z @ self._w0 + self._b0
+        return self._forward_rest(a0, z @ self._ws + self._bs if net.skip else None)
+
+    def _forward_rest(self, a0, skip):
+        """The network after its first layer's pre-activation ``a0`` (``skip``: the skip path's output)."""
+        net = self.net
+        h = np.tanh(a0)
         for w, b in zip(net.weights[1:-1], net.biases[1:-1]):
             h = np.tanh(h @ w + b)
         y = h @ net.weights[-1] + net.biases[-1]
-        if net.skip:
-            y += z @ self._ws + self._bs
+        if skip is not None:
+            y += skip
         return y
+
+    def rollout(self, x0, u_seq, d_seq) -> np.ndarray:
+        """:func:`rollout`, with everything that depends only on ``u, d`` -- the prior's HVAC
+        terms and the network's first-layer and skip-path input terms -- computed once for
+        the whole horizon (equal to stepping :meth:`predict` to round-off)."""
+        x = np.atleast_2d(np.asarray(x0, dtype=float))
+        nom, net, n = self.nominal, self.net, plant.N_X
+        u_t, d_t = np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1)  # [H, B, .]
+        pre = nom._inputs(u_t, d_t)
+        ud = np.concatenate([u_t, d_t], axis=2)
+        a_ud = ud @ self._w0[n:] + self._b0
+        s_ud = ud @ self._ws[n:] + self._bs if net.skip else None
+        sig, mu = self._sig, self.y_scaler.mean
+        xs = np.empty((len(x), u_seq.shape[1] + 1, n))
+        xs[:, 0] = x
+        for k in range(u_seq.shape[1]):
+            out, (q_cab, q_bat) = nom._advance(x, {name: v[k] for name, v in pre.items()})
+            y = self._forward_rest(x @ self._w0[:n] + a_ud[k], None if s_ud is None else x @ self._ws[:n] + s_ud[k])
+            out[:, 1:5] += y[:, :4] * sig + mu
+            out[:, 2] += y[:, 5] * q_bat * self._k_surf
+            out[:, 3] += y[:, 4] * q_cab * self._k_air
+            xs[:, k + 1] = x = out
+        return xs
 
     @staticmethod
     def combine(y: np.ndarray, e_scaled: np.ndarray) -> np.ndarray:

@@ -118,3 +118,22 @@ def test_violations_respect_the_pulldown_allowance():
     v = metrics.violations(frame, P)
     assert not v.cabin[frame.time_s < P.guards.pulldown_s].any()
     assert v.cabin.any() and kpi["violation_s"] > 0  # no cooling: the cabin stays above 32 degC
+
+
+def test_outside_air_flow_floor_holds_in_every_plan():
+    rng = np.random.default_rng(3)
+    plans = rng.uniform(0.0, 1.0, (200, 7, 5))
+    plans[:5, :, 1], plans[:5, :, 3] = 0.9, 0.5  # already above the floor: left alone
+    before = plans.copy()
+    out = controllers.fresh_flow_floor(plans, 0.22)
+    assert out is plans
+    assert (plans[..., 1] * plans[..., 3] >= 0.22 - 1e-12).all()
+    assert (plans >= before).all() and (plans <= 1.0).all()
+    np.testing.assert_array_equal(plans[:5], before[:5])
+    np.testing.assert_array_equal(plans[..., [0, 2, 4]], before[..., [0, 2, 4]])
+    # the MPC plans only inside the floor
+    cfg = controllers.MPCConfig(horizon=10, samples=32, iterations=2, first_iterations=3, fresh_flow_min=0.22)
+    mpc = controllers.CEMMPC(surrogates.Nominal(P), cfg)
+    mpc.reset(scenarios.get("E"), 1)
+    mpc.act(obs(t_cab=c_to_k(30.0).item(), t_amb=c_to_k(42.0).item(), co2=760.0, key="E"), None)
+    assert (mpc.best[:, 1] * mpc.best[:, 3] >= 0.22 - 1e-12).all()

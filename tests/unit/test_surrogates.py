@@ -140,3 +140,16 @@ def test_load_all_refuses_tampered_weights(tmp_path):
         f.write(b"x")
     with pytest.raises(ValueError, match="sha256"):
         st.load_all(P, tmp_path / "m")
+
+
+def test_fused_rollouts_equal_stepping_predict(small):
+    """The horizon-at-once rollouts of the prior, the oracle and Sci-ML (the MPC's hot path)
+    are the same arithmetic as calling ``predict`` step by step."""
+    m, nom = _sciml(small)
+    x0, u, d, _ = small.windows(12)
+    for model in (nom, surrogates.Oracle(P), m):
+        ref = np.empty((len(x0), 13, plant.N_X))
+        ref[:, 0] = x0
+        for k in range(12):
+            ref[:, k + 1] = model.predict(ref[:, k], u[:, k], d[:, k])
+        np.testing.assert_allclose(model.rollout(x0, u, d), ref, rtol=1e-12, atol=1e-12)
