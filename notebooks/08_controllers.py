@@ -99,9 +99,11 @@ report.write_values("controllers", {
 # ## How the MPC was chosen (development seeds 100-104)
 # Each step adds one design choice to the one above it (`experiments.DESIGN_STEPS`): the
 # first cost weights with a plain CEM; structured proposals with one input at a bound;
-# coordinate-step proposals; the pump floor R4 also keeps; the selected weights (the
-# paper's MPC).  Per step: of the 30 scenario x metric cells, how many have a positive mean
-# gain and how many are positive on every development seed, and the worst cell.
+# coordinate-step proposals; the pump floor R4 also keeps; the re-chosen weights; and an
+# outside-air flow floor (blower x fresh fraction), tried at the production floor's flow at
+# full blower (0.20), above it (0.25) and at the selected 0.22 (the paper's MPC).  Per step:
+# of the 30 scenario x metric cells, how many have a positive mean gain and how many are
+# positive on every development seed, and the worst cell.
 
 # %%
 if not (ex.RUNS_DIR / "design.csv").is_file():
@@ -128,5 +130,14 @@ report.write_values("design", {"DesignSeeds": (len(ex.DESIGN_SEEDS), "d"), "Desi
                                "DesignSeedLast": (max(ex.DESIGN_SEEDS), "d"),
                                "DesignPlainPositive": (int(sel.iloc[0].cells_mean_positive), "d"),
                                "DesignSelectedPositive": (int(sel.iloc[-1].cells_mean_positive), "d"),
-                               "DesignSelectedAllSeeds": (int(sel.iloc[-1].cells_all_seeds_positive), "d")})
+                               "DesignSelectedAllSeeds": (int(sel.iloc[-1].cells_all_seeds_positive), "d"),
+                               "DesignAirLowAllSeeds": (int(sel.set_index("step").loc["air_floor_0.20"].cells_all_seeds_positive), "d"),
+                               "DesignAirHighAllSeeds": (int(sel.set_index("step").loc["air_floor_0.25"].cells_all_seeds_positive), "d"),
+                               "DesignWeightsAllSeeds": (int(sel.set_index("step").loc["weights"].cells_all_seeds_positive), "d"),
+                               "DesignAirLowWorstSeed": (float(sel.set_index("step").loc["air_floor_0.20"].worst_seed_gain_pct), ".2f"),
+                               "DesignSelectedWorstSeed": (float(sel.iloc[-1].worst_seed_gain_pct), ".2f"),
+                               "DesignAirLow": (ex.DESIGN_STEPS["air_floor_0.20"].fresh_flow_min, ".2f"),
+                               "DesignAirHigh": (ex.DESIGN_STEPS["air_floor_0.25"].fresh_flow_min, ".2f"),
+                               "MpcFreshMin": (controllers.MPCConfig().fresh_min, ".2f"),
+                               "MpcFreshFlowMin": (controllers.MPCConfig().fresh_flow_min, ".2f")})
 sel

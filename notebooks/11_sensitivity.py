@@ -61,10 +61,12 @@ report.save_figure(fig, "fig11_sensitivity")
 worst = g.groupby(["variant", "metric"]).gain_pct.mean()
 cells = g.groupby(["variant", "scenario", "metric"]).gain_pct.mean()  # what gate G11 counts
 neg = cells[cells <= 0].reset_index()
-co2_e = int(((neg.scenario == "E") & (neg.metric == "co2_max_ppm")).sum())
+n_neg = neg.metric.value_counts()  # the exceptions by metric
 report.write_values("sensitivity", {"SensVariants": (g.variant.nunique(), "d"),
                                     "SensCells": (int(len(cells)), "d"), "SensCellsPositive": (int((cells > 0).sum()), "d"),
-                                    "SensCellsNegativeCoE": (co2_e, "d"),
+                                    "SensCellsNegativeCo": (int(n_neg.get("co2_max_ppm", 0)), "d"),
+                                    "SensCellsNegativeGrad": (int(n_neg.get("grad_mean_K", 0)), "d"),
+                                    "SensCellsNegativeComfort": (int(n_neg.get("comfort_rmse", 0)), "d"),
                                     "SensWorstMeanGain": (float(worst.min()), ".1f"),
                                     "SensPositive": (int((worst > 0).sum()), "d"),
                                     "SensComparisons": (int(len(worst)), "d")})

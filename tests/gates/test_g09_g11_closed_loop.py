@@ -42,10 +42,6 @@ def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="measured 28/30: the CO2 peaks of A and E come at the end of the trip, with "
-                   "both controllers near the fresh-air floor, at (E) or far below (A, one occupant) the MPC's soft "
-                   "CO2 limit, where its cost barely separates them; the lower mean peak is not unanimous across "
-                   "seeds (see results/tables/tab10_main_gains)")
 def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert set(stats.n) == {len(ex.MAIN_SEEDS)}
     good = (stats.p_holm < 0.01) & (stats.rbc == 1.0)
@@ -55,10 +51,10 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="measured 639/660 (all 110 variant-metric means over scenarios positive): "
-                   "16 of the 21 exceptions are E's CO2 peak, marginal on nominal parameters; the others are A's "
-                   "tiny pack gradient (3) and the comfort of A and REAL_hot with a 20 % weaker cooling COP (2) "
-                   "(results/tables/tab12_sensitivity)")
+@pytest.mark.xfail(strict=True, reason="measured 655/660 (all 110 variant-metric means over scenarios positive): "
+                   "3 exceptions are A's pack gradient, a few hundredths of a kelvin for both controllers, with "
+                   "a heavier core, a better-cooled surface or a 20 % lower R0; 2 are the comfort of A and "
+                   "REAL_hot with a 20 % weaker cooling COP (results/tables/tab12_sensitivity)")
 def test_g11_gains_stay_positive_under_perturbation(gate):
     sens = ex.load("sensitivity")
     g = ex.gains(sens, by=("variant", "scenario"))
