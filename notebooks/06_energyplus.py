@@ -32,20 +32,30 @@ df = ep.load_outputs()
 r = ep.compare(df, P)
 d1, d2 = r["days"]
 reid = r["reid"]
+# how far the two-node *structure* can go: all seven thermal parameters and a sky loss free
+bound = ep.structural_bound(d1, d2, P.cabin)
 tab = pd.DataFrame([{"model": "two-node as-is", "id_day_K": r["as_is"]["id_day"], "val_day_K": r["as_is"]["val_day"]},
                     {"model": "two-node re-identified", "id_day_K": r["reidentified"]["id_day"],
-                     "val_day_K": r["reidentified"]["val_day"]}])
+                     "val_day_K": r["reidentified"]["val_day"]},
+                    {"model": "structure bound: all free + sky loss, GHI", "id_day_K": bound["ghi"]["id_day"],
+                     "val_day_K": bound["ghi"]["val_day"]},
+                    {"model": "structure bound: all free + sky loss, E+ transmitted solar",
+                     "id_day_K": bound["transmitted"]["id_day"], "val_day_K": bound["transmitted"]["val_day"]}])
 report.save_table(tab, "tab07_energyplus", formats={"id_day_K": ".2f", "val_day_K": ".2f"},
                   tex_columns={"model": "Model", "id_day_K": f"RMSE {ep.ID_DAY[1]} Jul [K]",
                                "val_day_K": f"RMSE {ep.VAL_DAY[1]} Jul, held out [K]"})
 params = pd.DataFrame([{"parameter": k, "plant": getattr(P.cabin, k), "reidentified": v,
                         "lower": reid["lower"][k], "upper": reid["upper"][k]} for k, v in reid["values"].items()])
+print({k: v["at_bound"] for k, v in bound.items()})
 tab, params
 
 # %% [markdown]
 # The gap is structural: at night EnergyPlus's cabin falls below ambient (sky long-wave
 # exchange of the roof and glazing), and by day the opaque shell absorbs sun the two-node
-# model only sees through its aperture.
+# model only sees through its aperture.  The two "structure bound" rows test that: with every
+# thermal parameter free within its bounds and a constant sky loss on the trim node, and even
+# when the solar input is EnergyPlus's own transmitted solar (which the plant is not given),
+# the two-node structure stays well above the 0.20 K / 0.50 K of gate G06.
 
 # %%
 below = float((d1.t_zone_C - d1.t_amb_C).min())
@@ -78,4 +88,7 @@ report.write_values("energyplus", {
     "EplusZoneMax": (float(d1.t_zone_C.max()), ".1f"),
     "EplusBelowAmbient": (-below, ".1f"),
     "EplusGlazingArea": (ep.glazing_area_m2(), ".2f"),
+    "EplusBoundGhiId": (bound["ghi"]["id_day"], ".2f"), "EplusBoundGhiVal": (bound["ghi"]["val_day"], ".2f"),
+    "EplusBoundTransId": (bound["transmitted"]["id_day"], ".2f"),
+    "EplusBoundTransVal": (bound["transmitted"]["val_day"], ".2f"),
 })

@@ -213,28 +213,31 @@ def ghi(d: pd.DataFrame) -> np.ndarray:
     return d.dni_W_m2.to_numpy() * np.sin(np.radians(d.sun_altitude_deg.clip(lower=0).to_numpy())) + d.dhi_W_m2.to_numpy()
 
 
-def two_node(d: pd.DataFrame, cab: CabinParams) -> np.ndarray:
+def two_node(d: pd.DataFrame, cab: CabinParams, q_sol_W: np.ndarray | None = None, q_sky_W: float = 0.0) -> np.ndarray:
     """The plant's passive two-node cabin on one day (exact zero-order hold per minute) [degC].
 
-    Starts with air and trim at EnergyPlus's zone air and mean radiant temperature."""
+    Starts with air and trim at EnergyPlus's zone air and mean radiant temperature.  The
+    solar heat is ``solar_aperture_m2 x GHI`` as in the plant unless ``q_sol_W`` is given;
+    ``q_sky_W`` is a constant loss from the trim node (not in the plant: the diagnostic of
+    :func:`structural_bound`)."""
     from scipy.linalg import expm
 
     g_air = cab.ua_W_K + cab.m_inf_kg_s * cab.cp_air_J_kgK
     a = np.array([[-(g_air + cab.h_at_W_K) / cab.c_air_J_K, cab.h_at_W_K / cab.c_air_J_K],
                   [cab.h_at_W_K / cab.c_trim_J_K, -(cab.h_at_W_K + cab.ua_trim_W_K) / cab.c_trim_J_K]])
-    b = np.array([[g_air / cab.c_air_J_K, (1 - cab.beta_trim) / cab.c_air_J_K],
-                  [cab.ua_trim_W_K / cab.c_trim_J_K, cab.beta_trim / cab.c_trim_J_K]])
-    m = np.zeros((4, 4))
+    b = np.array([[g_air / cab.c_air_J_K, (1 - cab.beta_trim) / cab.c_air_J_K, 0.0],
+                  [cab.ua_trim_W_K / cab.c_trim_J_K, cab.beta_trim / cab.c_trim_J_K, -1.0 / cab.c_trim_J_K]])
+    m = np.zeros((5, 5))
     m[:2, :2], m[:2, 2:] = a, b
     e = expm(m * DT_S)
     phi, gam = e[:2, :2], e[:2, 2:]
     t_amb = d.t_amb_C.to_numpy()
-    q_sol = cab.solar_aperture_m2 * ghi(d)
+    q_sol = cab.solar_aperture_m2 * ghi(d) if q_sol_W is None else np.asarray(q_sol_W, dtype=float)
     x = np.array([d.t_zone_C.iloc[0], d.t_mrt_C.iloc[0]])
     out = np.empty(len(d))
     out[0] = x[0]
     for k in range(1, len(d)):  # EnergyPlus reports at the end of each step: hold step k's inputs over it
-        x = phi @ x + gam @ np.array([t_amb[k], q_sol[k]])
+        x = phi @ x + gam @ np.array([t_amb[k], q_sol[k], q_sky_W])
         out[k] = x[0]
     return out
 
@@ -260,6 +263,49 @@ def reidentify(d: pd.DataFrame, cab: CabinParams) -> dict:
     return {"values": dict(zip(REID_FIELDS, sol.x.tolist())), "lower": dict(zip(REID_FIELDS, lo.tolist())),
             "upper": dict(zip(REID_FIELDS, hi.tolist())), "cabin": dataclasses.replace(
                 cab, **dict(zip(REID_FIELDS, map(float, sol.x))))}
+
+
+# what the two-node structure can reach at best: every thermal parameter free within its bounds,
+# plus a constant sky loss from the trim node; solar as the plant sees it (aperture x GHI) or,
+# beyond what the plant is given, as EnergyPlus's transmitted solar times a free gain (the
+# opaque shell's absorbed sun on top of what the glazing transmits)
+BOUND_FIELDS = ("solar_aperture_m2", "ua_W_K", "ua_trim_W_K", "c_trim_J_K", "beta_trim", "h_at_W_K", "c_air_J_K")
+SKY_LOSS_BOUNDS_W = (0.0, 2000.0)
+TRANSMITTED_GAIN_BOUNDS = (0.5, 10.0)
+
+
+def structural_bound(d1: pd.DataFrame, d2: pd.DataFrame, cab: CabinParams) -> dict:
+    """RMSE on both days of the two-node structure fitted on ``d1`` with :data:`BOUND_FIELDS`
+    and a sky loss free, for the plant's solar input (``"ghi"``) and EnergyPlus's transmitted
+    solar (``"transmitted"``).  A diagnostic of the model structure, not a plant setting."""
+    from scipy.optimize import least_squares
+
+    meta = {f.name: f.metadata["bounds"] for f in dataclasses.fields(CabinParams)}
+    out = {}
+    for source in ("ghi", "transmitted"):
+        fields = BOUND_FIELDS if source == "ghi" else BOUND_FIELDS[1:]
+        lo = [meta[k][0] for k in fields] + [SKY_LOSS_BOUNDS_W[0]]
+        hi = [meta[k][1] for k in fields] + [SKY_LOSS_BOUNDS_W[1]]
+        x0 = [getattr(cab, k) for k in fields] + [50.0]
+        if source == "transmitted":
+            lo, hi, x0 = [TRANSMITTED_GAIN_BOUNDS[0]] + lo, [TRANSMITTED_GAIN_BOUNDS[1]] + hi, [1.0] + x0
+
+        def model(v, d, source=source, fields=fields):
+            if source == "ghi":
+                c, q = dataclasses.replace(cab, **dict(zip(fields, map(float, v[:-1])))), None
+            else:
+                c = dataclasses.replace(cab, **dict(zip(fields, map(float, v[1:-1]))))
+                q = v[0] * d.q_transmitted_W.to_numpy()
+            return two_node(d, c, q_sol_W=q, q_sky_W=float(v[-1]))
+
+        x0 = np.clip(x0, lo, hi)
+        sol = least_squares(lambda v: model(v, d1)[1:] - d1.t_zone_C.to_numpy()[1:], x0, bounds=(lo, hi),
+                            x_scale=np.abs(x0) + 1.0)
+        rm = [float(np.sqrt(np.mean((model(sol.x, d)[1:] - d.t_zone_C.to_numpy()[1:]) ** 2))) for d in (d1, d2)]
+        names = (("transmitted_gain",) if source == "transmitted" else ()) + fields + ("q_sky_W",)
+        at_bound = [n for n, v, l, h in zip(names, sol.x, lo, hi) if min(v - l, h - v) <= 1e-6 * max(abs(h), 1.0)]
+        out[source] = {"id_day": rm[0], "val_day": rm[1], "values": dict(zip(names, sol.x.tolist())), "at_bound": at_bound}
+    return out
 
 
 def compare(df: pd.DataFrame | None = None, p: PlantParams | None = None) -> dict:

@@ -39,3 +39,20 @@ def test_two_node_zoh_is_the_plant_cabin():
         for _ in range(60):
             x = plant.step(x, np.zeros((1, 5)), dk, p, check=False)
     assert abs(x[0, 3] - 273.15 - zoh[-1]) < 0.02
+
+
+def test_structural_bound_nests_the_reidentification():
+    """The bound frees a superset of the re-identified parameters (and a sky loss that may be
+    zero), so on the identification day it can only fit as well or better; the explicit solar
+    input reproduces the plant's aperture x GHI exactly."""
+    df = ep.load_outputs()
+    cab = PlantParams().cabin
+    d1, d2 = ep.day(df, ep.ID_DAY), ep.day(df, ep.VAL_DAY)
+    np.testing.assert_array_equal(ep.two_node(d1, cab),
+                                  ep.two_node(d1, cab, q_sol_W=cab.solar_aperture_m2 * ep.ghi(d1)))
+    assert ep.two_node(d1, cab, q_sky_W=100.0)[-1] < ep.two_node(d1, cab)[-1]  # a loss cools
+    reid = ep.rmse_day(d1, ep.reidentify(d1, cab)["cabin"])
+    bound = ep.structural_bound(d1, d2, cab)
+    assert bound["ghi"]["id_day"] <= reid + 1e-3
+    assert set(bound["ghi"]["values"]) == set(ep.BOUND_FIELDS) | {"q_sky_W"}
+    assert ep.SKY_LOSS_BOUNDS_W[0] <= bound["transmitted"]["values"]["q_sky_W"] <= ep.SKY_LOSS_BOUNDS_W[1]
