@@ -78,6 +78,42 @@ def prediction_throughput(batches=(64, 1024), min_time_s: float = 0.5) -> list[d
     return rows
 
 
+def rollout_cost(batch: int = 64, horizon: int = 30, min_time_s: float = 0.5) -> list[dict]:
+    """The MPC's inner loop: one horizon rollout of ``batch`` plans per model, as the MPC calls
+    it (:func:`openev.surrogates.rollout`, fused where the model has its own ``rollout``) and
+    stepping ``predict`` one step at a time, for comparison."""
+    from . import surrogate_train, surrogates
+
+    p = PlantParams()
+    try:
+        models = surrogate_train.load_all(p)
+    except FileNotFoundError as e:
+        print(f"skipping rollouts: {e}")
+        return []
+    ds = surrogate_train.generate("id", batch, 1, seed=0, params=p)
+    x0, _, d0, _ = ds.pairs()
+    rng = np.random.default_rng(0)
+    u_seq = rng.uniform(0.0, 1.0, (batch, horizon, plant.N_U))
+    d_seq = np.repeat(d0[:, None], horizon, axis=1)
+
+    def stepwise(m):
+        x = x0
+        for k in range(horizon):
+            x = m.predict(x, u_seq[:, k], d_seq[:, k])
+        return x
+
+    rows = []
+    for name, m in models.items():
+        variants = [("as the MPC calls it", lambda m=m: surrogates.rollout(m, x0, u_seq, d_seq))]
+        if hasattr(m, "rollout"):
+            variants.append(("stepping predict", lambda m=m: stepwise(m)))
+        for how, fn in variants:
+            s = _time(fn, min_time_s)
+            rows.append({"benchmark": f"rollout {name}", "batch": batch, "seconds_per_call": s,
+                         "state_steps_per_s": batch * horizon / s, "config": f"H={horizon}, {how}"})
+    return rows
+
+
 class _Timed:
     """Wraps a controller and records the wall time of every ``act``."""
 
@@ -157,6 +193,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     t_min = 0.2 if args.quick else 1.0
     rows = plant_step_throughput(min_time_s=t_min) + prediction_throughput(min_time_s=t_min)
+    rows += rollout_cost(min_time_s=t_min)
     rows += fmu_step_cost()
     rows += mpc_decision_times(names=["sciml", "nominal"] if args.quick else None)
     df = pd.DataFrame(rows)
