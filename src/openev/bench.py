@@ -57,15 +57,24 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
     return rows
 
 
+def _load_models(p: PlantParams, what: str) -> dict:
+    """The committed prediction models, or ``{}`` (with a message) when they are not trained yet."""
+    from . import surrogate_train
+
+    try:
+        return surrogate_train.load_all(p)
+    except FileNotFoundError as e:
+        print(f"skipping {what}: {e}")
+        return {}
+
+
 def prediction_throughput(batches=(64, 1024), min_time_s: float = 0.5) -> list[dict]:
     """One-control-step predictions per second of each prediction model (committed weights)."""
     from . import surrogate_train
 
     p = PlantParams()
-    try:
-        models = surrogate_train.load_all(p)
-    except FileNotFoundError as e:
-        print(f"skipping prediction models: {e}")
+    models = _load_models(p, "prediction models")
+    if not models:
         return []
     rows = []
     for b in batches:
@@ -85,10 +94,8 @@ def rollout_cost(batch: int = 64, horizon: int = 30, min_time_s: float = 0.5) ->
     from . import surrogate_train, surrogates
 
     p = PlantParams()
-    try:
-        models = surrogate_train.load_all(p)
-    except FileNotFoundError as e:
-        print(f"skipping rollouts: {e}")
+    models = _load_models(p, "rollouts")
+    if not models:
         return []
     ds = surrogate_train.generate("id", batch, 1, seed=0, params=p)
     x0, _, d0, _ = ds.pairs()
