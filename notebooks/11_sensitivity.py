@@ -64,7 +64,6 @@ neg = cells[cells <= 0].reset_index()
 n_neg = neg.metric.value_counts()  # the exceptions by metric
 report.write_values("sensitivity", {"SensVariants": (g.variant.nunique(), "d"),
                                     "SensCells": (int(len(cells)), "d"), "SensCellsPositive": (int((cells > 0).sum()), "d"),
-                                    "SensCellsNegativeCo": (int(n_neg.get("co2_max_ppm", 0)), "d"),
                                     "SensCellsNegativeGrad": (int(n_neg.get("grad_mean_K", 0)), "d"),
                                     "SensCellsNegativeComfort": (int(n_neg.get("comfort_rmse", 0)), "d"),
                                     "SensWorstMeanGain": (float(worst.min()), ".1f"),
