@@ -175,7 +175,8 @@ class CostWeights:
     ``move``     per ||u_k - u_{k-1}||^2
 
     The values were chosen on development seeds 100-104, disjoint from the evaluation seeds
-    0-14 (:mod:`openev.tuning` records the selection, ``results/tables/tab10c_mpc_design``).
+    0-14 (:data:`openev.experiments.DESIGN_STEPS` records the selection, ``make design`` reruns
+    it into ``results/tables/tab10c_mpc_design``).
     """
 
     energy: float = 800.0
@@ -267,12 +268,18 @@ def hvac_power_W(u: np.ndarray, cooling, p: PlantParams) -> np.ndarray:
     return p_max * u[..., 0] + hp.p_blow_max_W * u[..., 1] ** 3 + hp.p_pump_max_W * u[..., 2] ** 3
 
 
+def _cost_params(p: PlantParams) -> tuple:
+    """The parameters :func:`stage_cost` reads (members of one :meth:`CEMMPC.act_batch` share them)."""
+    return p.battery, p.heat_pump, p.comfort, p.air, p.guards.pmv_band
+
+
 def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarray:
-    """Cost J of each candidate: states ``xs[N, H+1, 6]``, commands ``us[N, H, 5]``."""
+    """Cost J of each candidate: states ``xs[N, H+1, 6]``, commands ``us[N, H, 5]``, previous
+    command ``u_prev[5]`` or ``[N, 5]``, forecast ``d[H, 4]`` or ``[N, H, 4]``."""
     p, s = obs.params, obs.scenario
     b, air = p.battery, p.air
     x = xs[:, 1:]
-    cooling = d[None, :, 1] >= p.heat_pump.t_mode_switch_K
+    cooling = d[..., 1] >= p.heat_pump.t_mode_switch_K
     e_kwh = hvac_power_W(us, cooling, p) * CONTROL_DT_S / 3.6e6
     t_batt = (b.c_core_J_K * x[..., 1] + b.c_surf_J_K * x[..., 2]) / b.c_total_J_K
     grad = np.abs(x[..., 1] - x[..., 2])
@@ -290,7 +297,8 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarra
     j_pmv = PMV_STRIDE * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
     j += w.co2 * comfort.rebreathed_fraction(x[..., 5], air)
     j += w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
-    du = np.diff(np.concatenate([np.broadcast_to(u_prev, (len(us), 1, N_U)), us], axis=1), axis=1)
+    u0 = np.broadcast_to(np.asarray(u_prev, dtype=float).reshape(-1, 1, N_U), (len(us), 1, N_U))
+    du = np.diff(np.concatenate([u0, us], axis=1), axis=1)
     j += w.move * (du ** 2).sum(axis=2)
     return j.sum(axis=1) + j_pmv.sum(axis=1)
 
@@ -392,8 +400,11 @@ class CEMMPC:
         self.best = None
 
     def act(self, obs: Observation, forecast) -> np.ndarray:
-        c = self.cfg
-        h = c.horizon
+        return self.act_batch([self], [obs], [forecast])[0]
+
+    def _warm_start(self, obs: Observation, forecast) -> np.ndarray:
+        """Shift the previous mean and best plan by one step; returns the horizon's forecast ``[H, 4]``."""
+        h = self.cfg.horizon
         if forecast is None:
             forecast = np.repeat(obs.d[None], h, axis=0)
         d = np.asarray(forecast, dtype=float)[:h]
@@ -405,38 +416,74 @@ class CEMMPC:
         else:
             self.mean = np.concatenate([self.mean[1:], self.mean[-1:]])
             self.best = np.concatenate([self.best[1:], self.best[-1:]])
-        mean, sigma = self.mean, np.full((h, N_U), c.sigma0)
-        x0 = np.broadcast_to(obs.x, (c.samples, plant.N_X))
-        dd = np.broadcast_to(d, (c.samples, h, plant.N_D))
-        best_j, best_plan = np.inf, self.best
+        return d
+
+    def _candidates(self, mean, sigma, best_plan, lo) -> np.ndarray:
+        """One CEM iteration's plans ``[samples, H, 5]``, drawn from this controller's own stream."""
+        c = self.cfg
+        h = c.horizon
         n_blocks = -(-h // c.block)
+        noise = np.repeat(self.rng.standard_normal((c.samples, n_blocks, N_U)), c.block, axis=1)[:, :h]
+        plans = np.clip(mean + sigma * noise, lo, 1.0)
+        plans[0] = np.clip(mean, lo, 1.0)
+        plans[1] = np.clip(best_plan, lo, 1.0)
+        props = structured_proposals(mean, lo, c)
+        plans[2:2 + len(props)] = props
+        if c.fresh_flow_min > 0.0:
+            fresh_flow_floor(plans, c.fresh_flow_min)
+        return plans
+
+    @staticmethod
+    def act_batch(mpcs: list["CEMMPC"], observations: list[Observation], forecasts: list) -> list[np.ndarray]:
+        """One decision of several MPCs in lock-step, their candidates rolled out and costed together.
+
+        The members share the prediction model, the configuration, the scenario and the
+        parameters the cost uses; each keeps its own warm start and random stream.  Every
+        operation on a candidate is row-wise (the rollouts, the cost, PMV), so a member's
+        command is bit-identical to its own :meth:`act` (a unit test holds this): batching
+        only amortises numpy's per-call overhead over ``len(mpcs) * samples`` rows.
+        """
+        m0, o0 = mpcs[0], observations[0]
+        c = m0.cfg
+        for m, o in zip(mpcs[1:], observations[1:]):
+            if m.model is not m0.model or m.cfg != c:
+                raise ValueError("act_batch: every MPC must share one prediction model and one MPCConfig")
+            if o.time_s != o0.time_s or o.scenario != o0.scenario or _cost_params(o.params) != _cost_params(o0.params):
+                raise ValueError("act_batch: the members must be at the same instant of one scenario and share "
+                                 "the parameters of the cost (battery, heat pump, comfort, air, PMV band)")
+        n_mem, n, h = len(mpcs), c.samples, c.horizon
+        d = np.stack([m._warm_start(o, f) for m, o, f in zip(mpcs, observations, forecasts)])  # [B, H, 4]
+        x0 = np.repeat(np.stack([o.x for o in observations]), n, axis=0)
+        dd = np.repeat(d, n, axis=0)
+        u_prev = np.repeat(np.stack([o.u_prev for o in observations]), n, axis=0)
         lo = np.zeros(N_U)
         lo[3] = c.fresh_min
         lo[2] = c.pump_min
-        iters = c.first_iterations if obs.time_s == 0 else c.iterations
+        mean = [m.mean for m in mpcs]
+        sigma = [np.full((h, N_U), c.sigma0)] * n_mem
+        best_j, best_plan = [np.inf] * n_mem, [m.best for m in mpcs]
+        iters = c.first_iterations if o0.time_s == 0 else c.iterations
         for it in range(iters):
-            noise = np.repeat(self.rng.standard_normal((c.samples, n_blocks, N_U)), c.block, axis=1)[:, :h]
-            plans = np.clip(mean + sigma * noise, lo, 1.0)
-            plans[0] = np.clip(mean, lo, 1.0)
-            plans[1] = np.clip(best_plan, lo, 1.0)
-            props = structured_proposals(mean, lo, c)
-            plans[2:2 + len(props)] = props
-            if c.fresh_flow_min > 0.0:
-                fresh_flow_floor(plans, c.fresh_flow_min)
-            xs = surrogates.rollout(self.model, x0, plans, dd)
-            j = stage_cost(xs, plans, obs.u_prev, d, obs, c.weights)
-            j = np.where(np.isfinite(j), j, np.inf)
-            order = np.argsort(j, kind="stable")
-            if j[order[0]] < best_j:
-                best_j, best_plan = float(j[order[0]]), plans[order[0]].copy()
-            el = plans[order[:c.elites]]
-            mean = (1.0 - c.smoothing) * el.mean(axis=0) + c.smoothing * mean
-            sigma = np.maximum(el.std(axis=0), c.sigma_min)
-            sigma = np.repeat(_block_mean(sigma, c.block), c.block, axis=0)[:h]
-        self.mean, self.best = mean, best_plan
-        u, fired = self.shield.apply(best_plan[0], obs)
-        self._info = {"shield": float(fired), "cost": best_j}
-        return u
+            plans = np.concatenate([m._candidates(mean[b], sigma[b], best_plan[b], lo) for b, m in enumerate(mpcs)])
+            xs = surrogates.rollout(m0.model, x0, plans, dd)
+            j_all = stage_cost(xs, plans, u_prev, dd, o0, c.weights)
+            j_all = np.where(np.isfinite(j_all), j_all, np.inf)
+            for b in range(n_mem):
+                j, pl = j_all[b * n:(b + 1) * n], plans[b * n:(b + 1) * n]
+                order = np.argsort(j, kind="stable")
+                if j[order[0]] < best_j[b]:
+                    best_j[b], best_plan[b] = float(j[order[0]]), pl[order[0]].copy()
+                el = pl[order[:c.elites]]
+                mean[b] = (1.0 - c.smoothing) * el.mean(axis=0) + c.smoothing * mean[b]
+                s = np.maximum(el.std(axis=0), c.sigma_min)
+                sigma[b] = np.repeat(_block_mean(s, c.block), c.block, axis=0)[:h]
+        out = []
+        for b, (m, o) in enumerate(zip(mpcs, observations)):
+            m.mean, m.best = mean[b], best_plan[b]
+            u, fired = m.shield.apply(best_plan[b][0], o)
+            m._info = {"shield": float(fired), "cost": best_j[b]}
+            out.append(u)
+        return out
 
     def step_info(self) -> dict[str, float]:
         return dict(self._info)

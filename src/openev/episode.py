@@ -122,51 +122,101 @@ def run_episode(scenario: Scenario, controller, seed: int, *, plant_model=None,
     Returns the 1 s frame (one row per instant, ``time_s`` from 0 to the scenario's end,
     states at the instant and the commands/flows of the step that starts there) and its KPIs.
     """
-    params = params or PlantParams()
-    controller_params = controller_params or params
-    plant_model = plant_model or PythonPlant(params)
-    dist = scenario.disturbances(seed, params.vehicle)
-    d_all = dist[list(plant.DISTURBANCES)].to_numpy()
-    n_steps = len(dist) - 1  # steps between the samples
-    x0 = scenario.initial_state(seed)
-    x = plant_model.reset(x0)
-    if hasattr(controller, "reset"):
-        controller.reset(scenario, seed)
-    if forecaster is not None:
-        forecaster.reset(scenario, seed, dist)
+    return run_episodes(scenario, [controller], [seed], plant_models=[plant_model], params=[params],
+                        forecasters=[forecaster], control_dt_s=control_dt_s, controller_params=[controller_params])[0]
+
+
+def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, params=None, forecasters=None,
+                 control_dt_s: float = CONTROL_DT_S, controller_params=None) -> list[tuple[pd.DataFrame, dict[str, float]]]:
+    """Several episodes of one scenario in lock-step: one :func:`run_episode` per member.
+
+    The lists (one entry per member; ``None`` entries take :func:`run_episode`'s defaults)
+    may differ in seed, plant and parameters.  When every controller is of one class that
+    has a static ``act_batch(controllers, observations, forecasts)`` (the MPC), each
+    control instant is decided by one call for all members; otherwise each member's
+    ``act`` is called in turn.  A member's result equals its own :func:`run_episode`.
+    """
+    n = len(controllers)
+    if len(seeds) != n:
+        raise ValueError(f"{n} controllers but {len(seeds)} seeds")
+    lists = {"plant_models": plant_models, "params": params, "forecasters": forecasters,
+             "controller_params": controller_params}
+    for name, v in lists.items():
+        if v is not None and len(v) != n:
+            raise ValueError(f"{name} has {len(v)} entries for {n} episodes")
+    pick = lambda v, i: None if v is None else v[i]  # noqa: E731
+    loops = [_Loop(scenario, controllers[i], seeds[i], pick(plant_models, i), pick(params, i), pick(forecasters, i),
+                   pick(controller_params, i)) for i in range(n)]
+    cls = type(controllers[0])
+    batch = getattr(cls, "act_batch", None) if n > 1 and all(type(c) is cls for c in controllers) else None
     k_ctrl = int(round(control_dt_s))
-    xs = np.empty((n_steps + 1, plant.N_X))
-    us = np.empty((n_steps + 1, plant.N_U))
-    rec = {c: np.empty(n_steps + 1) for c in FLOW_COLUMNS}
-    xs[0] = x
-    u_prev = np.zeros(plant.N_U)
-    info: dict[str, np.ndarray] = {}
-    for k0 in range(0, n_steps, k_ctrl):
-        k1 = min(k0 + k_ctrl, n_steps)
-        obs = Observation(time_s=float(k0), x=x.copy(), y=plant.observe(x, params), d=d_all[k0].copy(),
-                          u_prev=u_prev.copy(), scenario=scenario, params=controller_params)
-        fc = forecaster.forecast(k0) if forecaster is not None else None
-        u = np.asarray(controller.act(obs, fc), dtype=float).reshape(plant.N_U)
+    for k0 in range(0, loops[0].n_steps, k_ctrl):
+        k1 = min(k0 + k_ctrl, loops[0].n_steps)
+        seen = [lp.observe(k0) for lp in loops]
+        if batch is not None:
+            us = batch(controllers, [o for o, _ in seen], [f for _, f in seen])
+        else:
+            us = [c.act(o, f) for c, (o, f) in zip(controllers, seen)]
+        for lp, u in zip(loops, us):
+            lp.advance(k0, k1, u)
+    return [lp.finish() for lp in loops]
+
+
+class _Loop:
+    """One episode's plant, forecaster and records between control instants."""
+
+    def __init__(self, scenario, controller, seed, plant_model, params, forecaster, controller_params):
+        self.scenario, self.controller, self.forecaster = scenario, controller, forecaster
+        self.params = params = params or PlantParams()
+        self.controller_params = controller_params or params
+        self.plant_model = plant_model or PythonPlant(params)
+        self.dist = scenario.disturbances(seed, params.vehicle)
+        self.d_all = self.dist[list(plant.DISTURBANCES)].to_numpy()
+        self.n_steps = n_steps = len(self.dist) - 1  # steps between the samples
+        self.x = self.plant_model.reset(scenario.initial_state(seed))
+        if hasattr(controller, "reset"):
+            controller.reset(scenario, seed)
+        if forecaster is not None:
+            forecaster.reset(scenario, seed, self.dist)
+        self.xs = np.empty((n_steps + 1, plant.N_X))
+        self.us = np.empty((n_steps + 1, plant.N_U))
+        self.rec = {c: np.empty(n_steps + 1) for c in FLOW_COLUMNS}
+        self.xs[0] = self.x
+        self.u_prev = np.zeros(plant.N_U)
+        self.info: dict[str, np.ndarray] = {}
+
+    def observe(self, k0: int):
+        x = self.x
+        obs = Observation(time_s=float(k0), x=x.copy(), y=plant.observe(x, self.params), d=self.d_all[k0].copy(),
+                          u_prev=self.u_prev.copy(), scenario=self.scenario, params=self.controller_params)
+        return obs, (self.forecaster.forecast(k0) if self.forecaster is not None else None)
+
+    def advance(self, k0: int, k1: int, u) -> None:
+        ctrl = self.controller
+        u = np.asarray(u, dtype=float).reshape(plant.N_U)
         if not np.isfinite(u).all() or (u < 0).any() or (u > 1).any():
-            raise ValueError(f"controller {getattr(controller, 'name', controller)!r} returned "
+            raise ValueError(f"controller {getattr(ctrl, 'name', ctrl)!r} returned "
                              f"{u} at t = {k0} s: commands must be finite and in [0, 1]")
-        if hasattr(controller, "step_info"):  # per-step controller signals (shield, cost...)
-            for key, val in controller.step_info().items():
-                info.setdefault(key, np.full(n_steps + 1, np.nan))[k0:k1 + 1] = val
-        traj, f = plant_model.advance(u, d_all[k0:k1])
-        xs[k0 + 1:k1 + 1] = traj
-        us[k0:k1] = u
+        if hasattr(ctrl, "step_info"):  # per-step controller signals (shield, cost...)
+            for key, val in ctrl.step_info().items():
+                self.info.setdefault(key, np.full(self.n_steps + 1, np.nan))[k0:k1 + 1] = val
+        traj, f = self.plant_model.advance(u, self.d_all[k0:k1])
+        self.xs[k0 + 1:k1 + 1] = traj
+        self.us[k0:k1] = u
         for c in FLOW_COLUMNS:
-            rec[c][k0:k1] = f[c]
-        x = traj[-1]
-        u_prev = u
-    us[-1] = us[-2]
-    for c in FLOW_COLUMNS:  # the last instant has no step after it: repeat the last step's flows
-        rec[c][-1] = rec[c][-2]
-    frame = episode_frame(dist, xs, us, rec, scenario, params)
-    for key, val in info.items():
-        frame[f"ctrl_{key}"] = val
-    return frame, metrics.compute(frame, params)
+            self.rec[c][k0:k1] = f[c]
+        self.x = traj[-1]
+        self.u_prev = u
+
+    def finish(self) -> tuple[pd.DataFrame, dict[str, float]]:
+        us, rec = self.us, self.rec
+        us[-1] = us[-2]
+        for c in FLOW_COLUMNS:  # the last instant has no step after it: repeat the last step's flows
+            rec[c][-1] = rec[c][-2]
+        frame = episode_frame(self.dist, self.xs, us, rec, self.scenario, self.params)
+        for key, val in self.info.items():
+            frame[f"ctrl_{key}"] = val
+        return frame, metrics.compute(frame, self.params)
 
 
 def episode_frame(dist: pd.DataFrame, xs, us, rec, scenario: Scenario, params: PlantParams) -> pd.DataFrame:

@@ -10,7 +10,9 @@ leaves a partial entry.
 
 Parallelism goes through joblib alone (``JOBS=N``, default all cores; one BLAS thread per
 worker).  Each run is a pure function of its key, so results are bit-identical for any
-number of workers.  To run a sweep on a cluster, register joblib's Dask or Ray backend and
+number of workers.  MPC runs of one scenario, prediction model and design are decided in
+lock-step batches (:func:`batches`: one batched rollout per CEM iteration for up to
+:data:`MAX_BATCH` seeds or variants); a run's result does not depend on its batch.  To run a sweep on a cluster, register joblib's Dask or Ray backend and
 wrap the call, with no change to this module::
 
     from dask.distributed import Client; import joblib
@@ -178,16 +180,61 @@ def make_controller(run: Run):
 
 def execute(run: Run, trajectory_dir: Path | None = None) -> dict:
     """Run one episode; returns the run's fields, its KPIs and the shield's activity."""
-    sc = scenarios.get(run.scenario)
-    plant_p, ctrl_p = variant_params(run.variant)
-    ctrl = make_controller(run)
-    fc = controllers.Forecaster(horizon=controllers.MPCConfig().horizon)
-    frame, kpi = episode.run_episode(sc, ctrl, run.seed, params=plant_p, controller_params=ctrl_p, forecaster=fc)
-    shield = frame["ctrl_shield"].fillna(0).to_numpy() if "ctrl_shield" in frame else np.zeros(len(frame))
-    out = asdict(run) | kpi | {"shield_pct": float(100.0 * np.mean(shield > 0)), "key": run.key()}
-    if trajectory_dir is not None:
-        _atomic_write(Path(trajectory_dir) / f"{run.key()}.csv.gz", frame, kind="frame")
+    return execute_batch([run], trajectory_dir)[0]
+
+
+def execute_batch(runs: list[Run], trajectory_dir: Path | None = None) -> list[dict]:
+    """Runs of one scenario in lock-step (:func:`openev.episode.run_episodes`).
+
+    MPC runs of one :func:`batches` group decide together (one batched rollout and cost per
+    CEM iteration); every run's result is bit-identical to its own :func:`execute`.
+    """
+    if len({r.scenario for r in runs}) != 1:
+        raise ValueError("execute_batch: the runs must share one scenario")
+    sc = scenarios.get(runs[0].scenario)
+    pp = [variant_params(r.variant) for r in runs]
+    ctrls = [make_controller(r) for r in runs]
+    fcs = [controllers.Forecaster(horizon=controllers.MPCConfig().horizon) for _ in runs]
+    done = episode.run_episodes(sc, ctrls, [r.seed for r in runs], params=[p for p, _ in pp],
+                                controller_params=[c for _, c in pp], forecasters=fcs)
+    out = []
+    for run, (frame, kpi) in zip(runs, done):
+        shield = frame["ctrl_shield"].fillna(0).to_numpy() if "ctrl_shield" in frame else np.zeros(len(frame))
+        out.append(asdict(run) | kpi | {"shield_pct": float(100.0 * np.mean(shield > 0)), "key": run.key()})
+        if trajectory_dir is not None:
+            _atomic_write(Path(trajectory_dir) / f"{run.key()}.csv.gz", frame, kind="frame")
     return out
+
+
+MAX_BATCH = 16  # MPC runs decided together (larger batches gain little and balance the workers worse)
+
+
+def batches(runs: list[Run], size: int = MAX_BATCH) -> list[list[Run]]:
+    """Split runs into :func:`execute_batch` tasks, the longest first.
+
+    MPC runs sharing an experiment, a scenario, a prediction model and an MPC design form a group (seeds and
+    parameter variants may differ), cut into near-equal chunks of at most ``size``; every
+    rule-based run is a task of its own (it costs a few per cent of an MPC run).
+    """
+    groups: dict[tuple, list[Run]] = {}
+    tasks = []
+    for r in runs:
+        if r.controller == "mpc":
+            design = r.variant if r.variant.startswith("design:") else ""
+            groups.setdefault((r.experiment, r.scenario, r.model, design), []).append(r)
+        else:
+            tasks.append([r])
+    for g in groups.values():
+        k = -(-len(g) // size)
+        cuts = np.cumsum([0] + [len(g) // k + (i < len(g) % k) for i in range(k)])
+        tasks += [g[a:b] for a, b in zip(cuts[:-1], cuts[1:])]
+    cost = lambda t: len(t) * (20.0 if t[0].controller == "mpc" else 1.0) * _duration(t[0].scenario)  # noqa: E731
+    return sorted(tasks, key=cost, reverse=True)
+
+
+@lru_cache(maxsize=None)
+def _duration(scenario: str) -> float:
+    return float(len(scenarios.get(scenario).disturbances(0, PlantParams().vehicle)))
 
 
 def _atomic_write(path: Path, obj, kind: str = "json") -> None:
@@ -219,15 +266,16 @@ def _cached(run: Run) -> dict | None:
         return None
 
 
-def _execute_and_store(run: Run, root: Path) -> dict:
+def _execute_and_store(runs: list[Run], root: Path) -> list[dict]:
     """Worker task; ``root`` is the parent's cache folder (workers may outlive an environment change)."""
-    res = execute(run, Path(root) / "trajectories")
-    _atomic_write(Path(root) / "runs" / f"{run.key()}.json", res)
+    res = execute_batch(runs, Path(root) / "trajectories")
+    for run, r in zip(runs, res):
+        _atomic_write(Path(root) / "runs" / f"{run.key()}.json", r)
     return res
 
 
 def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True) -> pd.DataFrame:
-    """Execute the runs not yet cached (in parallel) and return every run's result row."""
+    """Execute the runs not yet cached (in parallel, in :func:`batches`) and return every run's result row."""
     from joblib import Parallel, delayed, parallel_config
 
     jobs = jobs or int(os.environ.get("JOBS", os.cpu_count() or 1))
@@ -247,11 +295,13 @@ def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True) -> 
         backend = get_active_backend()[0]
         cfg = {} if type(backend).__name__ != "LokyBackend" else {"backend": "loky", "inner_max_num_threads": 1}
         with parallel_config(**cfg):
-            gen = Parallel(n_jobs=jobs, return_as="generator_unordered")(delayed(_execute_and_store)(r, paths.cache()) for r in todo)
+            gen = Parallel(n_jobs=jobs, return_as="generator_unordered")(
+                delayed(_execute_and_store)(t, paths.cache()) for t in batches(todo))
             for res in gen:
-                results[Run(**{k: res[k] for k in Run.__dataclass_fields__})] = res
+                for r in res:
+                    results[Run(**{k: r[k] for k in Run.__dataclass_fields__})] = r
                 if bar is not None:
-                    bar.update(1)
+                    bar.update(len(res))
         if bar is not None:
             bar.close()
     rows = [results[r] for r in runs]

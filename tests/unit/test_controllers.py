@@ -137,3 +137,39 @@ def test_outside_air_flow_floor_holds_in_every_plan():
     mpc.reset(scenarios.get("E"), 1)
     mpc.act(obs(t_cab=c_to_k(30.0).item(), t_amb=c_to_k(42.0).item(), co2=760.0, key="E"), None)
     assert (mpc.best[:, 1] * mpc.best[:, 3] >= 0.22 - 1e-12).all()
+
+
+def test_mpcs_deciding_in_lock_step_equal_their_own_episodes():
+    """run_episodes batches the MPCs' rollouts; each member must still be exactly its own run_episode."""
+    from openev import experiments
+
+    model = experiments._models()["sciml"]  # the trained network: its matrix products must be row-wise too
+    cfg = controllers.MPCConfig(horizon=8, samples=32, iterations=1, first_iterations=2)
+    sc = scenarios.get("A")
+    variants = [(0, P, P), (1, P, P), (2, experiments.variant_params("cabin.c_air_J_K*1.2")[0], P),
+                (2, P, experiments.variant_params("guards.co2_guard_ppm*0.8")[1])]
+
+    def members():
+        return ([controllers.CEMMPC(model, cfg) for _ in variants],
+                [controllers.Forecaster(horizon=cfg.horizon) for _ in variants])
+
+    mpcs, fcs = members()
+    together = episode.run_episodes(sc, mpcs, [v[0] for v in variants], params=[v[1] for v in variants],
+                                    controller_params=[v[2] for v in variants], forecasters=fcs)
+    mpcs, fcs = members()
+    for (seed, p, cp), m, f, (frame, kpi) in zip(variants, mpcs, fcs, together):
+        alone, kpi_alone = episode.run_episode(sc, m, seed, params=p, controller_params=cp, forecaster=f)
+        assert frame.equals(alone) and kpi == kpi_alone
+    assert together[0][1] != together[1][1]  # the members did differ
+
+
+def test_act_batch_refuses_members_that_cannot_share_a_rollout():
+    cfg = controllers.MPCConfig(horizon=6, samples=32)
+    a, b = controllers.CEMMPC(surrogates.Nominal(P), cfg), controllers.CEMMPC(surrogates.Nominal(P), cfg)
+    for m in (a, b):
+        m.reset(scenarios.get("A"), 0)
+    with pytest.raises(ValueError, match="one prediction model"):
+        controllers.CEMMPC.act_batch([a, b], [obs(key="A"), obs(key="A")], [None, None])
+    b.model = a.model
+    with pytest.raises(ValueError, match="same instant"):
+        controllers.CEMMPC.act_batch([a, b], [obs(key="A"), obs(key="C")], [None, None])

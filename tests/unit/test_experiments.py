@@ -62,3 +62,20 @@ def test_statistics_on_a_unanimous_sample():
                       "gain_pct": 20.0})
     st = ex.statistics(g)
     assert st.rbc.iloc[0] == 1.0 and st.p.iloc[0] == pytest.approx(2 / 2 ** 15)
+
+
+def test_batches_group_mpc_runs_that_can_decide_together():
+    runs = ex.plan("main") + ex.plan("sensitivity") + ex.plan("design")
+    tasks = ex.batches(runs)
+    flat = [r for t in tasks for r in t]
+    assert sorted(flat, key=lambda r: r.key()) == sorted(runs, key=lambda r: r.key())  # each run exactly once
+    for t in tasks:
+        assert 1 <= len(t) <= ex.MAX_BATCH
+        assert len({(r.scenario, r.controller, r.model) for r in t}) == 1
+        assert t[0].controller == "mpc" or len(t) == 1
+        assert len({r.variant for r in t if r.variant.startswith("design:")}) <= 1
+    main_mpc = [t for t in tasks if t[0].experiment == "main" and t[0].controller == "mpc"]
+    assert sorted(len(t) for t in main_mpc) == [15] * 6  # one batch of all seeds per scenario
+    sens = [len(t) for t in tasks if t[0].experiment == "sensitivity" and t[0].controller == "mpc"]
+    assert sorted(set(sens)) == [11]  # 22 variants a scenario: two near-equal batches
+    assert ex.batches([]) == []
