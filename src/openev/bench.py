@@ -168,6 +168,43 @@ def mpc_decision_times(scenario_key: str = "E", cycles=("us06",), names=None) ->
     return rows
 
 
+def mpc_lockstep_times(n_members: int = 15, scenario_key: str = "E", cycles=("us06",)) -> list[dict]:
+    """Decision time of ``n_members`` Sci-ML MPCs deciding in lock-step (how the experiments run).
+
+    :func:`openev.episode.run_episodes` over ``n_members`` seeds of the same short scenario
+    as :func:`mpc_decision_times`; one batched decision is timed, and reported per member.
+    """
+    import dataclasses
+
+    from . import controllers, episode, scenarios, surrogate_train
+
+    try:
+        model = surrogate_train.load_all(PlantParams())["sciml"]
+    except FileNotFoundError as e:
+        print(f"skipping MPC timing: {e}")
+        return []
+    times = []
+
+    class _Timed(controllers.CEMMPC):
+        @staticmethod
+        def act_batch(mpcs, observations, forecasts):
+            t0 = time.perf_counter()
+            out = controllers.CEMMPC.act_batch(mpcs, observations, forecasts)
+            times.append(time.perf_counter() - t0)
+            return out
+
+    sc = dataclasses.replace(scenarios.get(scenario_key), cycles=tuple(cycles))
+    cfg = controllers.MPCConfig()
+    seeds = list(range(n_members))
+    episode.run_episodes(sc, [_Timed(model, cfg) for _ in seeds], seeds,
+                         forecasters=[controllers.Forecaster(horizon=cfg.horizon) for _ in seeds])
+    t = np.array(times[1:]) / n_members
+    return [{"benchmark": f"MPC decision sciml, {n_members} in lock-step (per member)", "batch": cfg.samples * n_members,
+             "seconds_per_call": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
+             "time_ratio": float(np.median(t)) / episode.CONTROL_DT_S,
+             "config": f"H={cfg.horizon} N={cfg.samples} elites={cfg.elites} iters={cfg.iterations}"}]
+
+
 def fmu_step_cost(n_steps: int = 2000) -> list[dict]:
     """Wall time per 1 s plant step through :class:`openev.fmu.FMUPlant` and the Python plant."""
     from . import fmu
@@ -203,6 +240,7 @@ def main(argv=None) -> int:
     rows += rollout_cost(min_time_s=t_min)
     rows += fmu_step_cost()
     rows += mpc_decision_times(names=["sciml", "nominal"] if args.quick else None)
+    rows += mpc_lockstep_times(n_members=4 if args.quick else 15)
     df = pd.DataFrame(rows)
     df["machine"] = f"{platform.processor() or platform.machine()} x{os.cpu_count()}"
     paths.RESULTS.mkdir(exist_ok=True)

@@ -360,12 +360,19 @@ class MPCConfig:
     # minimum outside-air flow as a fraction of the blower's maximum flow (ventilation codes set
     # an outside-air rate, not a fraction): 0.22 = the production floor at full blower + 10 %
     fresh_flow_min: float = 0.22
+    # offset-free prediction: the disturbance estimate b of the four temperatures is an
+    # exponential average of the one-step prediction errors with this weight on the newest
+    # (0: no estimate); every rollout step adds it, x' = f(x, u, d) + b.  Added for
+    # plant-model mismatch (a weaker COP than the model's costs comfort without it)
+    offset_gain: float = 0.3
     first_iterations: int = 8  # iterations of the very first decision (no warm start yet)
     bound_proposals: bool = True  # each iteration, also try the mean with one input held at a bound
     step_proposals: float = 0.1  # ... and the mean with one input shifted by +-this over the horizon
     weights: CostWeights = field(default_factory=CostWeights)
 
     def __post_init__(self):
+        if not 0.0 <= self.offset_gain <= 1.0:
+            raise ValueError(f"offset_gain={self.offset_gain} must lie in [0, 1] (the weight of the newest prediction error)")
         if not 0.0 <= self.fresh_flow_min <= 1.0:
             raise ValueError(f"fresh_flow_min={self.fresh_flow_min} must lie in [0, 1] (a fraction of the blower's maximum flow)")
         n_struct = 2 + 2 * N_U * (int(self.bound_proposals) + int(self.step_proposals > 0.0))
@@ -398,6 +405,15 @@ class CEMMPC:
         self.rng = scenario.rng(seed, "mpc")
         self.mean = None
         self.best = None
+        self.offset = np.zeros(plant.N_X)  # disturbance estimate (offset-free prediction)
+        self._x_pred = None  # the model's prediction of this step's outcome
+
+    def _update_offset(self, obs: Observation) -> None:
+        g = self.cfg.offset_gain
+        if g > 0.0 and self._x_pred is not None:
+            err = np.zeros(plant.N_X)
+            err[surrogates.TEMPS] = obs.x[surrogates.TEMPS] - self._x_pred[surrogates.TEMPS]
+            self.offset = (1.0 - g) * self.offset + g * err
 
     def act(self, obs: Observation, forecast) -> np.ndarray:
         return self.act_batch([self], [obs], [forecast])[0]
@@ -453,6 +469,9 @@ class CEMMPC:
                                  "the parameters of the cost (battery, heat pump, comfort, air, PMV band)")
         n_mem, n, h = len(mpcs), c.samples, c.horizon
         d = np.stack([m._warm_start(o, f) for m, o, f in zip(mpcs, observations, forecasts)])  # [B, H, 4]
+        for m, o in zip(mpcs, observations):
+            m._update_offset(o)
+        bias = np.repeat(np.stack([m.offset for m in mpcs]), n, axis=0) if c.offset_gain > 0.0 else None
         x0 = np.repeat(np.stack([o.x for o in observations]), n, axis=0)
         dd = np.repeat(d, n, axis=0)
         u_prev = np.repeat(np.stack([o.u_prev for o in observations]), n, axis=0)
@@ -465,7 +484,7 @@ class CEMMPC:
         iters = c.first_iterations if o0.time_s == 0 else c.iterations
         for it in range(iters):
             plans = np.concatenate([m._candidates(mean[b], sigma[b], best_plan[b], lo) for b, m in enumerate(mpcs)])
-            xs = surrogates.rollout(m0.model, x0, plans, dd)
+            xs = surrogates.rollout(m0.model, x0, plans, dd, bias=bias)
             j_all = stage_cost(xs, plans, u_prev, dd, o0, c.weights)
             j_all = np.where(np.isfinite(j_all), j_all, np.inf)
             for b in range(n_mem):
@@ -482,7 +501,13 @@ class CEMMPC:
             m.mean, m.best = mean[b], best_plan[b]
             u, fired = m.shield.apply(best_plan[b][0], o)
             m._info = {"shield": float(fired), "cost": best_j[b]}
+            if c.offset_gain > 0.0:
+                m._info["offset_air_K"] = float(m.offset[3])
             out.append(u)
+        if c.offset_gain > 0.0:  # what the model expects of the applied commands (no estimate added);
+            # one member at a time: a one-row product may round differently from a many-row one
+            for b, (m, o) in enumerate(zip(mpcs, observations)):
+                m._x_pred = surrogates.rollout(m0.model, o.x[None], out[b][None, None], d[b:b + 1, :1])[0, 1]
         return out
 
     def step_info(self) -> dict[str, float]:

@@ -147,6 +147,8 @@ def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, p
     pick = lambda v, i: None if v is None else v[i]  # noqa: E731
     loops = [_Loop(scenario, controllers[i], seeds[i], pick(plant_models, i), pick(params, i), pick(forecasters, i),
                    pick(controller_params, i)) for i in range(n)]
+    if len({lp.n_steps for lp in loops}) != 1:
+        raise ValueError("run_episodes: the members' disturbances differ in length; run them apart")
     cls = type(controllers[0])
     batch = getattr(cls, "act_batch", None) if n > 1 and all(type(c) is cls for c in controllers) else None
     k_ctrl = int(round(control_dt_s))

@@ -62,16 +62,19 @@ DESIGN_SEEDS = tuple(range(100, 105))
 # the first cost weights (before the selection) and the path to the paper's MPC
 FIRST_WEIGHTS = controllers.CostWeights(energy=400.0, pmv=2.0, pmv_viol=4.0, co2=200.0, co2_soft_ppm=800.0)
 _PLAIN = controllers.MPCConfig(weights=FIRST_WEIGHTS, bound_proposals=False, step_proposals=0.0, pump_min=0.0)
+_FLOOR = replace(controllers.MPCConfig(), offset_gain=0.0)  # the steps before the offset-free prediction
 DESIGN_STEPS = {
     "plain": _PLAIN,
     "bounds": replace(_PLAIN, bound_proposals=True),
     "steps": replace(_PLAIN, bound_proposals=True, step_proposals=0.1),
     "pump_floor": replace(_PLAIN, bound_proposals=True, step_proposals=0.1, pump_min=0.3),
-    "weights": replace(controllers.MPCConfig(), fresh_flow_min=0.0),
-    # the last step, an outside-air flow floor: the production floor's flow at full blower
-    # (0.20), the selected 0.22, and 0.25 as the alternative above it
-    "air_floor_0.20": replace(controllers.MPCConfig(), fresh_flow_min=0.20),
-    "air_floor_0.25": replace(controllers.MPCConfig(), fresh_flow_min=0.25),
+    "weights": replace(_FLOOR, fresh_flow_min=0.0),
+    # an outside-air flow floor: the production floor's flow at full blower (0.20), the
+    # chosen 0.22, and 0.25 as the alternative above it
+    "air_floor_0.20": replace(_FLOOR, fresh_flow_min=0.20),
+    "air_floor_0.25": replace(_FLOOR, fresh_flow_min=0.25),
+    "air_floor_0.22": _FLOOR,
+    # the last step, offset-free prediction (a disturbance estimate on the temperatures)
     "selected": controllers.MPCConfig(),
 }
 RUNS_DIR = paths.RESULTS / "runs"

@@ -64,16 +64,24 @@ def _broadcast(x, u, d):
             np.broadcast_to(d, (b, plant.N_D)))
 
 
-def rollout(model, x0, u_seq, d_seq) -> np.ndarray:
-    """Open-loop states ``[B, H + 1, 6]`` from ``x0[B, 6]`` under ``u_seq, d_seq[B, H, .]``."""
+def rollout(model, x0, u_seq, d_seq, bias=None) -> np.ndarray:
+    """Open-loop states ``[B, H + 1, 6]`` from ``x0[B, 6]`` under ``u_seq, d_seq[B, H, .]``.
+
+    ``bias`` (``[6]`` or ``[B, 6]``, default none) is added to every predicted step: the
+    disturbance estimate of an offset-free MPC (``x' = f(x, u, d) + bias``).
+    """
+    if bias is not None and not np.any(bias):
+        bias = None
     if hasattr(model, "rollout"):
-        return model.rollout(x0, u_seq, d_seq)
+        return model.rollout(x0, u_seq, d_seq) if bias is None else model.rollout(x0, u_seq, d_seq, bias=bias)
     x0 = np.atleast_2d(np.asarray(x0, dtype=float))
     h = u_seq.shape[1]
     xs = np.empty((len(x0), h + 1, plant.N_X))
     xs[:, 0] = x0
     for k in range(h):
         xs[:, k + 1] = model.predict(xs[:, k], u_seq[:, k], d_seq[:, k])
+        if bias is not None:
+            xs[:, k + 1] += bias
     return xs
 
 
@@ -182,7 +190,7 @@ class Nominal:
         h["t_amb"], h["n_occ"] = d[..., 1].ravel(), d[..., 3].ravel()
         return {k: v.reshape(lead) for k, v in h.items()}
 
-    def rollout(self, x0, u_seq, d_seq) -> np.ndarray:
+    def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
         """:func:`rollout` with the state-independent terms computed once for the horizon."""
         x = np.atleast_2d(np.asarray(x0, dtype=float))
         pre = self._inputs(np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1))  # [H, B]
@@ -190,6 +198,8 @@ class Nominal:
         xs[:, 0] = x
         for k in range(u_seq.shape[1]):
             x = self._advance(x, {n: v[k] for n, v in pre.items()})[0]
+            if bias is not None:
+                x += bias
             xs[:, k + 1] = x
         return xs
 
@@ -351,7 +361,7 @@ class SciML:
             y += skip
         return y
 
-    def rollout(self, x0, u_seq, d_seq) -> np.ndarray:
+    def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
         """:func:`rollout`, with everything that depends only on ``u, d`` -- the prior's HVAC
         terms and the network's first-layer and skip-path input terms -- computed once for
         the whole horizon (equal to stepping :meth:`predict` to round-off)."""
@@ -371,6 +381,8 @@ class SciML:
             out[:, 1:5] += y[:, :4] * sig + mu
             out[:, 2] += y[:, 5] * q_bat * self._k_surf
             out[:, 3] += y[:, 4] * q_cab * self._k_air
+            if bias is not None:
+                out += bias
             xs[:, k + 1] = x = out
         return xs
 
@@ -477,13 +489,18 @@ class Koopman:
         x, u, d = _broadcast(np.asarray(x, float), np.asarray(u, float), np.asarray(d, float))
         return self._project(self._step(self.dictionary(x), u, d))
 
-    def rollout(self, x0, u_seq, d_seq) -> np.ndarray:
+    def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
+        """Propagation in the lifted space; a ``bias`` shifts the lifted state's linear part (the
+        standardised state) each step, the higher observables keep their prediction."""
         x0 = np.atleast_2d(np.asarray(x0, dtype=float))
         psi = self.dictionary(x0)
         xs = np.empty((len(x0), u_seq.shape[1] + 1, plant.N_X))
         xs[:, 0] = x0
+        b = None if bias is None else np.asarray(bias, dtype=float) / self.dictionary.scaler.std
         for k in range(u_seq.shape[1]):
             psi = self._step(psi, u_seq[:, k], d_seq[:, k])
+            if b is not None:
+                psi[:, :plant.N_X] += b
             xs[:, k + 1] = self._project(psi)
         return xs
 

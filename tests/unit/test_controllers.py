@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from openev import controllers, episode, metrics, scenarios, surrogates
+from openev import controllers, episode, metrics, plant, scenarios, surrogates
 from openev.episode import Observation
 from openev.params import PlantParams
 from openev.units import c_to_k
@@ -91,7 +91,7 @@ def test_mpc_is_deterministic_admissible_and_prefers_cooling_a_hot_cabin():
     np.testing.assert_array_equal(out[0], out[1])
     assert ((out[0] >= 0) & (out[0] <= 1)).all()
     assert out[0][:, 0].mean() > 0.5  # a 40 degC cabin: the compressor runs
-    assert set(mpc.step_info()) == {"shield", "cost"}
+    assert set(mpc.step_info()) == {"shield", "cost", "offset_air_K"}
 
 
 def test_cost_penalises_what_the_metrics_score():
@@ -173,3 +173,47 @@ def test_act_batch_refuses_members_that_cannot_share_a_rollout():
     b.model = a.model
     with pytest.raises(ValueError, match="same instant"):
         controllers.CEMMPC.act_batch([a, b], [obs(key="A"), obs(key="C")], [None, None])
+
+
+def test_rollout_adds_the_disturbance_estimate_to_every_step():
+    from openev import experiments
+
+    rng = np.random.default_rng(5)
+    x0 = np.tile([0.7, 305.0, 304.0, 310.0, 312.0, 800.0], (6, 1)) + rng.normal(0, 0.5, (6, 6))
+    u = rng.uniform(0.1, 0.9, (6, 7, 5))
+    d = np.tile([8e3, 308.0, 600.0, 2.0], (6, 7, 1))
+    bias = np.array([0.0, 0.01, -0.02, 0.3, 0.1, 0.0])
+    models = experiments._models()
+    for name in ("nominal", "sciml", "oracle", "blackbox"):
+        m = models[name]
+        xs = surrogates.rollout(m, x0, u, d, bias=bias)
+        x, ref = x0, [x0]
+        for k in range(u.shape[1]):
+            x = m.predict(x, u[:, k], d[:, k]) + bias
+            ref.append(x)
+        np.testing.assert_allclose(xs, np.stack(ref, axis=1), rtol=1e-12, atol=1e-9, err_msg=name)
+        np.testing.assert_array_equal(surrogates.rollout(m, x0, u, d, bias=np.zeros(6)), surrogates.rollout(m, x0, u, d))
+    k = models["koopman"]  # the lifted propagation shifts only the linear observables: exact on the first step
+    np.testing.assert_allclose(surrogates.rollout(k, x0, u, d, bias=bias)[:, 1], k.predict(x0, u[:, 0], d[:, 0]) + bias,
+                               rtol=1e-12)
+
+
+def test_offset_estimate_converges_to_a_constant_model_error():
+    model = surrogates.Nominal(P)
+    cfg = controllers.MPCConfig(horizon=6, samples=32, iterations=1, first_iterations=1, offset_gain=0.3)
+    mpc = controllers.CEMMPC(model, cfg)
+    mpc.reset(scenarios.get("A"), 0)
+    err = np.array([0.0, 0.02, -0.01, 0.5, 0.2, 0.0])  # the "plant" runs warmer than the model in the cabin
+    o = obs(t_cab=c_to_k(30.0).item(), key="A", time_s=0.0)
+    n = 12
+    for k in range(n):
+        u = mpc.act(o, None)
+        x = model.predict(o.x[None], u[None], o.d[None])[0] + err
+        o = Observation(o.time_s + 10.0, x, plant.observe(x, P), o.d, u, o.scenario, P)
+    mpc._update_offset(o)  # the estimate after n observed steps
+    np.testing.assert_allclose(mpc.offset, err * (1.0 - 0.7 ** n), rtol=1e-9, atol=1e-15)
+    assert mpc.offset[[0, 5]].tolist() == [0.0, 0.0]  # SOC and CO2 are never offset
+    # the last decision planned with the estimate of n - 1 observed steps
+    assert mpc.step_info()["offset_air_K"] == pytest.approx(err[3] * (1.0 - 0.7 ** (n - 1)), rel=1e-9)
+    with pytest.raises(ValueError, match="offset_gain"):
+        controllers.MPCConfig(offset_gain=1.5)
