@@ -99,15 +99,16 @@ report.write_values("controllers", {
 # ## How the MPC was chosen (development seeds 100-104)
 # Each step adds one design choice to the one above it (`experiments.DESIGN_STEPS`): the
 # first cost weights with a plain CEM; structured proposals with one input at a bound;
-# coordinate-step proposals; the pump floor R4 also keeps; the re-chosen weights; and an
+# coordinate-step proposals; the pump floor R4 also keeps; the re-chosen weights; an
 # outside-air flow floor (blower x fresh fraction), tried at the production floor's flow at
-# full blower (0.20), above it (0.25) and at the selected 0.22 (the paper's MPC).  Per step:
+# full blower (0.20), above it (0.25) and at the chosen 0.22; and offset-free prediction (a
+# disturbance estimate on the temperatures), the paper's MPC.  Per step:
 # of the 30 scenario x metric cells, how many have a positive mean gain and how many are
 # positive on every development seed, and the worst cell.
 
 # %%
 if not (ex.RUNS_DIR / "design.csv").is_file():
-    raise FileNotFoundError("results/runs/design.csv is missing: run `make design` (about 8 min)")
+    raise FileNotFoundError("results/runs/design.csv is missing: run `make design` (about 6 min)")
 design = ex.load("design")
 rb = design[design.controller == "rule_based"]
 rows = []
@@ -137,6 +138,9 @@ report.write_values("design", {"DesignSeeds": (len(ex.DESIGN_SEEDS), "d"), "Desi
                                "DesignWeightsAllSeeds": (int(by_step.loc["weights"].cells_all_seeds_positive), "d"),
                                "DesignAirLowWorstSeed": (float(by_step.loc["air_floor_0.20"].worst_seed_gain_pct), ".2f"),
                                "DesignSelectedWorstSeed": (float(sel.iloc[-1].worst_seed_gain_pct), ".2f"),
+                               "DesignFloorAllSeeds": (int(by_step.loc["air_floor_0.22"].cells_all_seeds_positive), "d"),
+                               "DesignFloorWorstSeed": (float(by_step.loc["air_floor_0.22"].worst_seed_gain_pct), ".2f"),
+                               "MpcOffsetGain": (controllers.MPCConfig().offset_gain, ".1f"),
                                "DesignAirLow": (ex.DESIGN_STEPS["air_floor_0.20"].fresh_flow_min, ".2f"),
                                "DesignAirHigh": (ex.DESIGN_STEPS["air_floor_0.25"].fresh_flow_min, ".2f"),
                                "MpcFreshMin": (controllers.MPCConfig().fresh_min, ".2f"),

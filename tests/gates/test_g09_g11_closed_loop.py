@@ -51,10 +51,9 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="measured 655/660 (all 110 variant-metric means over scenarios positive): "
-                   "3 exceptions are A's pack gradient, a few hundredths of a kelvin for both controllers, with "
-                   "a heavier core, a better-cooled surface or a 20 % lower R0; 2 are the comfort of A and "
-                   "REAL_hot with a 20 % weaker cooling COP (results/tables/tab12_sensitivity)")
+@pytest.mark.xfail(strict=True, reason="measured 658/660 (all 110 variant-metric means over scenarios positive): "
+                   "both exceptions are A's pack gradient, a few hundredths of a kelvin for both controllers, with "
+                   "a 20 % heavier core or a 20 % lower R0 (results/tables/tab12_sensitivity)")
 def test_g11_gains_stay_positive_under_perturbation(gate):
     sens = ex.load("sensitivity")
     g = ex.gains(sens, by=("variant", "scenario"))
