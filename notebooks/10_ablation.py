@@ -54,6 +54,9 @@ report.save_figure(fig, "fig10_ablation")
 
 # %%
 mean_all = tab.groupby("model").mean_gain_pct.mean()
+n_pos = tab.groupby("model").positive_of_6.sum()  # scenario x metric means improved, of 30
 report.write_values("ablation", {f"Abl{m.capitalize()}MeanGain": (mean_all[m], ".1f") for m in ex.MODELS}
-                    | {"AblSeeds": (len(ex.ABLATION_SEEDS), "d")})
+                    | {f"Abl{m.capitalize()}Positive": (int(n_pos[m]), "d") for m in ex.MODELS}
+                    | {"AblCells": (len(metrics.GAIN_METRICS) * main.scenario.nunique(), "d"),
+                       "AblSeeds": (len(ex.ABLATION_SEEDS), "d")})
 mean_all
