@@ -184,7 +184,7 @@ class CostWeights:
     t_batt_soft_K: float = c_to_k(35.0).item()
     t_batt_soft_min_K: float = c_to_k(5.0).item()
     t_batt_cold: float = 0.5
-    grad: float = 20.0
+    grad: float = 80.0  # 20 before the last design step (experiments.DESIGN_STEPS)
     grad_viol: float = 20.0
     grad_soft_K: float = 1.0
     soh: float = 0.2

@@ -60,21 +60,27 @@ SENSITIVITY_GUARDS = ("guards.co2_guard_ppm", "guards.t_batt_guard_margin")
 FACTORS = (0.8, 1.2)
 DESIGN_SEEDS = tuple(range(100, 105))
 # the first cost weights (before the selection) and the path to the paper's MPC
-FIRST_WEIGHTS = controllers.CostWeights(energy=400.0, pmv=2.0, pmv_viol=4.0, co2=200.0, co2_soft_ppm=800.0)
-_PLAIN = controllers.MPCConfig(weights=FIRST_WEIGHTS, bound_proposals=False, step_proposals=0.0, pump_min=0.0)
-_FLOOR = replace(controllers.MPCConfig(), offset_gain=0.0)  # the steps before the offset-free prediction
+FIRST_WEIGHTS = controllers.CostWeights(energy=400.0, pmv=2.0, pmv_viol=4.0, co2=200.0, co2_soft_ppm=800.0, grad=20.0)
+# every option a later step adds is off here, explicitly: a step must not inherit a later default
+_PLAIN = controllers.MPCConfig(weights=FIRST_WEIGHTS, bound_proposals=False, step_proposals=0.0, pump_min=0.0,
+                               fresh_flow_min=0.0, offset_gain=0.0)
+_W20 = replace(controllers.CostWeights(), grad=20.0)  # the re-chosen weights, before the last step
+_FLOOR = replace(controllers.MPCConfig(), offset_gain=0.0, weights=_W20)  # before the offset-free prediction
 DESIGN_STEPS = {
     "plain": _PLAIN,
     "bounds": replace(_PLAIN, bound_proposals=True),
     "steps": replace(_PLAIN, bound_proposals=True, step_proposals=0.1),
     "pump_floor": replace(_PLAIN, bound_proposals=True, step_proposals=0.1, pump_min=0.3),
-    "weights": replace(_FLOOR, fresh_flow_min=0.0),
+    "weights": replace(_PLAIN, bound_proposals=True, step_proposals=0.1, pump_min=0.3, weights=_W20),
     # an outside-air flow floor: the production floor's flow at full blower (0.20), the
     # chosen 0.22, and 0.25 as the alternative above it
     "air_floor_0.20": replace(_FLOOR, fresh_flow_min=0.20),
     "air_floor_0.25": replace(_FLOOR, fresh_flow_min=0.25),
     "air_floor_0.22": _FLOOR,
-    # the last step, offset-free prediction (a disturbance estimate on the temperatures)
+    # offset-free prediction (a disturbance estimate on the temperatures)
+    "offset_free": replace(controllers.MPCConfig(), weights=_W20),
+    # the last step: the pack-gradient weight 20 -> 80 (the gradient must stay ahead when the
+    # pack's internal heat differs from the model's)
     "selected": controllers.MPCConfig(),
 }
 RUNS_DIR = paths.RESULTS / "runs"

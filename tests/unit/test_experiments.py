@@ -79,3 +79,26 @@ def test_batches_group_mpc_runs_that_can_decide_together():
     sens = [len(t) for t in tasks if t[0].experiment == "sensitivity" and t[0].controller == "mpc"]
     assert sorted(set(sens)) == [11]  # 22 variants a scenario: two near-equal batches
     assert ex.batches([]) == []
+
+
+def test_each_design_step_adds_exactly_its_own_choice():
+    """A step must differ from the one before it only in what it names (no inherited later defaults)."""
+    from dataclasses import fields
+
+    from openev import controllers
+
+    def changed(a, b):
+        return {f.name for f in fields(a) if getattr(a, f.name) != getattr(b, f.name)}
+
+    s = ex.DESIGN_STEPS
+    expected = [("plain", "bounds", {"bound_proposals"}), ("bounds", "steps", {"step_proposals"}),
+                ("steps", "pump_floor", {"pump_min"}), ("pump_floor", "weights", {"weights"}),
+                ("weights", "air_floor_0.20", {"fresh_flow_min"}), ("weights", "air_floor_0.25", {"fresh_flow_min"}),
+                ("weights", "air_floor_0.22", {"fresh_flow_min"}), ("air_floor_0.22", "offset_free", {"offset_gain"}),
+                ("offset_free", "selected", {"weights"})]
+    for a, b, what in expected:
+        assert changed(s[a], s[b]) == what, (a, b)
+    assert s["plain"].fresh_flow_min == 0.0 and s["plain"].offset_gain == 0.0 and not s["plain"].bound_proposals
+    assert s["selected"] == controllers.MPCConfig()  # the paper's MPC is the last step
+    assert list(s) == ["plain", "bounds", "steps", "pump_floor", "weights", "air_floor_0.20", "air_floor_0.25",
+                       "air_floor_0.22", "offset_free", "selected"]
