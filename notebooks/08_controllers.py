@@ -101,8 +101,9 @@ report.write_values("controllers", {
 # first cost weights with a plain CEM; structured proposals with one input at a bound;
 # coordinate-step proposals; the pump floor R4 also keeps; the re-chosen weights; an
 # outside-air flow floor (blower x fresh fraction), tried at the production floor's flow at
-# full blower (0.20), above it (0.25) and at the chosen 0.22; and offset-free prediction (a
-# disturbance estimate on the temperatures), the paper's MPC.  Per step:
+# full blower (0.20), above it (0.25) and at the chosen 0.22; offset-free prediction (a
+# disturbance estimate on the temperatures); and a heavier pack-gradient weight, the paper's
+# MPC.  Per step:
 # of the 30 scenario x metric cells, how many have a positive mean gain and how many are
 # positive on every development seed, and the worst cell.
 
@@ -141,6 +142,10 @@ report.write_values("design", {"DesignSeeds": (len(ex.DESIGN_SEEDS), "d"), "Desi
                                "DesignFloorAllSeeds": (int(by_step.loc["air_floor_0.22"].cells_all_seeds_positive), "d"),
                                "DesignFloorWorstSeed": (float(by_step.loc["air_floor_0.22"].worst_seed_gain_pct), ".2f"),
                                "MpcOffsetGain": (controllers.MPCConfig().offset_gain, ".1f"),
+                               "DesignOffsetAllSeeds": (int(by_step.loc["offset_free"].cells_all_seeds_positive), "d"),
+                               "DesignOffsetWorstSeed": (float(by_step.loc["offset_free"].worst_seed_gain_pct), ".2f"),
+                               "DesignGradWeightBefore": (ex.DESIGN_STEPS["offset_free"].weights.grad, ".0f"),
+                               "MpcGradWeight": (controllers.MPCConfig().weights.grad, ".0f"),
                                "DesignAirLow": (ex.DESIGN_STEPS["air_floor_0.20"].fresh_flow_min, ".2f"),
                                "DesignAirHigh": (ex.DESIGN_STEPS["air_floor_0.25"].fresh_flow_min, ".2f"),
                                "MpcFreshMin": (controllers.MPCConfig().fresh_min, ".2f"),

@@ -68,7 +68,10 @@ vals = {"MainComparisons": (len(st), "d"), "MainPositive": (pos, "d"), "MainSign
         "MainViolationsMpc": (float(runs[runs.controller == "mpc"].violation_s.sum()), ".0f"),
         "MainShieldPct": (float(runs[runs.controller == "mpc"].shield_pct.mean()), ".1f"),
         "MainWorstGain": (float(st.mean_gain_pct.min()), ".1f"),
-        "MainPHolmMax": (float(st.p_holm.max()), ".1e")}
+        "MainPHolmMax": (float(st.p_holm.max()), ".1e"),
+        # per-seed gains that are not positive (they break a cell's unanimity), and the worst of them
+        "MainSeedGainsNotPositive": (int((g.gain_pct <= 0).sum()), "d"), "MainSeedGains": (len(g), "d"),
+        "MainWorstSeedGain": (float(g.gain_pct.min()), ".1f")}
 for m, name in (("energy_kWh", "Energy"), ("comfort_rmse", "Comfort"), ("co2_max_ppm", "Co"),
                 ("grad_mean_K", "Grad"), ("health_pct", "Health")):
     vals[f"RealHotGain{name}"] = (real.loc[m, "mean_gain_pct"], ".1f")
