@@ -147,12 +147,10 @@ def mpc_decision_times(scenario_key: str = "E", cycles=("us06",), names=None) ->
     """
     import dataclasses
 
-    from . import controllers, episode, scenarios, surrogate_train
+    from . import controllers, episode, scenarios
 
-    try:
-        models = surrogate_train.load_all(PlantParams())
-    except FileNotFoundError as e:
-        print(f"skipping MPC timing: {e}")
+    models = _load_models(PlantParams(), "MPC timing")
+    if not models:
         return []
     sc = dataclasses.replace(scenarios.get(scenario_key), cycles=tuple(cycles))
     cfg = controllers.MPCConfig()
@@ -176,13 +174,12 @@ def mpc_lockstep_times(n_members: int = 15, scenario_key: str = "E", cycles=("us
     """
     import dataclasses
 
-    from . import controllers, episode, scenarios, surrogate_train
+    from . import controllers, episode, scenarios
 
-    try:
-        model = surrogate_train.load_all(PlantParams())["sciml"]
-    except FileNotFoundError as e:
-        print(f"skipping MPC timing: {e}")
+    models = _load_models(PlantParams(), "MPC timing")
+    if not models:
         return []
+    model = models["sciml"]
     times = []
 
     class _Timed(controllers.CEMMPC):
