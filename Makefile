@@ -89,14 +89,14 @@ results/runs/%.csv: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
 $(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv
 $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
 $(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
-# notebook 08 also reads the committed results/runs/design.csv, which only `make design` rewrites
+# notebook 08 also reads the committed results/runs/design.csv and design_check.csv, which only `make design` rewrites
 $(NB_STAMPS)/08_controllers.done: $(NB_STAMPS)/07_surrogates.done
 $(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv
 
 experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
 
-design: $(NB_STAMPS)/07_surrogates.done | $(STAMP)  ## how the MPC was chosen: design steps on development seeds -> results/runs/design.csv
-	$(VENV)/bin/openev reproduce design
+design: $(NB_STAMPS)/07_surrogates.done | $(STAMP)  ## how the MPC was chosen: design steps and the +-20 % check on development seeds -> results/runs/design*.csv
+	$(VENV)/bin/openev reproduce design design_check
 	rm -f $(NB_STAMPS)/08_controllers.done
 
 notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)

@@ -330,12 +330,14 @@ def structured_proposals(mean: np.ndarray, lo: np.ndarray, c: "MPCConfig") -> np
     return np.array(out).reshape(-1, *mean.shape)
 
 
-def fresh_flow_floor(plans: np.ndarray, q_min: float) -> np.ndarray:
-    """Raise the commands ``plans[..., 5]`` in place so that the outside-air flow, blower x fresh fraction
-    (in units of the blower's maximum flow), is at least ``q_min``: blower first to ``q_min``,
-    then the fresh fraction to ``q_min / blower``."""
-    plans[..., 1] = np.maximum(plans[..., 1], q_min)
-    plans[..., 3] = np.minimum(np.maximum(plans[..., 3], q_min / plans[..., 1]), 1.0)
+def fresh_flow_floor(plans: np.ndarray, q_min) -> np.ndarray:
+    """Raise the commands ``plans[..., H, 5]`` in place so that the outside-air flow, blower x fresh
+    fraction (in units of the blower's maximum flow), is at least ``q_min`` (a scalar or one per
+    step ``[H]``): blower first to ``q_min``, then the fresh fraction to ``q_min / blower``."""
+    q = np.broadcast_to(q_min, plans.shape[:-1])
+    plans[..., 1] = np.maximum(plans[..., 1], q)
+    need = np.divide(q, plans[..., 1], out=np.zeros(plans.shape[:-1]), where=plans[..., 1] > 0.0)
+    plans[..., 3] = np.minimum(np.maximum(plans[..., 3], need), 1.0)
     return plans
 
 
@@ -360,6 +362,9 @@ class MPCConfig:
     # minimum outside-air flow as a fraction of the blower's maximum flow (ventilation codes set
     # an outside-air rate, not a fraction): 0.22 = the production floor at full blower + 10 %
     fresh_flow_min: float = 0.22
+    # ... in heating mode (None: the same as fresh_flow_min).  Outside air is dearest in the
+    # cold: at -22 degC each 0.01 of floor is ~70 W of heat; 0.18 is still 11 L/s per occupant
+    fresh_flow_min_heating: float | None = 0.18
     # offset-free prediction: the disturbance estimate b of the four temperatures is an
     # exponential average of the one-step prediction errors with this weight on the newest
     # (0: no estimate); every rollout step adds it, x' = f(x, u, d) + b.  Added for
@@ -373,8 +378,10 @@ class MPCConfig:
     def __post_init__(self):
         if not 0.0 <= self.offset_gain <= 1.0:
             raise ValueError(f"offset_gain={self.offset_gain} must lie in [0, 1] (the weight of the newest prediction error)")
-        if not 0.0 <= self.fresh_flow_min <= 1.0:
-            raise ValueError(f"fresh_flow_min={self.fresh_flow_min} must lie in [0, 1] (a fraction of the blower's maximum flow)")
+        for name in ("fresh_flow_min", "fresh_flow_min_heating"):
+            q = getattr(self, name)
+            if q is not None and not 0.0 <= q <= 1.0:
+                raise ValueError(f"{name}={q} must lie in [0, 1] (a fraction of the blower's maximum flow)")
         n_struct = 2 + 2 * N_U * (int(self.bound_proposals) + int(self.step_proposals > 0.0))
         if self.samples < n_struct + self.elites:
             raise ValueError(f"samples={self.samples} leaves too few random plans: need at least "
@@ -434,8 +441,15 @@ class CEMMPC:
             self.best = np.concatenate([self.best[1:], self.best[-1:]])
         return d
 
-    def _candidates(self, mean, sigma, best_plan, lo) -> np.ndarray:
-        """One CEM iteration's plans ``[samples, H, 5]``, drawn from this controller's own stream."""
+    def flow_floor(self, d: np.ndarray, p: PlantParams) -> np.ndarray:
+        """The outside-air flow floor of each horizon step ``[H]`` on the forecast ``d[H, 4]`` (by HVAC mode)."""
+        c = self.cfg
+        heating = c.fresh_flow_min if c.fresh_flow_min_heating is None else c.fresh_flow_min_heating
+        return np.where(d[:, 1] >= p.heat_pump.t_mode_switch_K, c.fresh_flow_min, heating)
+
+    def _candidates(self, mean, sigma, best_plan, lo, q_min) -> np.ndarray:
+        """One CEM iteration's plans ``[samples, H, 5]``, drawn from this controller's own stream;
+        ``q_min[H]`` is the outside-air flow floor (:meth:`flow_floor`)."""
         c = self.cfg
         h = c.horizon
         n_blocks = -(-h // c.block)
@@ -445,8 +459,8 @@ class CEMMPC:
         plans[1] = np.clip(best_plan, lo, 1.0)
         props = structured_proposals(mean, lo, c)
         plans[2:2 + len(props)] = props
-        if c.fresh_flow_min > 0.0:
-            fresh_flow_floor(plans, c.fresh_flow_min)
+        if np.any(q_min > 0.0):
+            fresh_flow_floor(plans, q_min)
         return plans
 
     @staticmethod
@@ -478,12 +492,13 @@ class CEMMPC:
         lo = np.zeros(N_U)
         lo[3] = c.fresh_min
         lo[2] = c.pump_min
+        q_min = [m.flow_floor(d[b], o.params) for b, (m, o) in enumerate(zip(mpcs, observations))]
         mean = [m.mean for m in mpcs]
         sigma = [np.full((h, N_U), c.sigma0)] * n_mem
         best_j, best_plan = [np.inf] * n_mem, [m.best for m in mpcs]
         iters = c.first_iterations if o0.time_s == 0 else c.iterations
         for it in range(iters):
-            plans = np.concatenate([m._candidates(mean[b], sigma[b], best_plan[b], lo) for b, m in enumerate(mpcs)])
+            plans = np.concatenate([m._candidates(mean[b], sigma[b], best_plan[b], lo, q_min[b]) for b, m in enumerate(mpcs)])
             xs = surrogates.rollout(m0.model, x0, plans, dd, bias=bias)
             j_all = stage_cost(xs, plans, u_prev, dd, o0, c.weights)
             j_all = np.where(np.isfinite(j_all), j_all, np.inf)

@@ -31,6 +31,9 @@ Experiments
 ``design``       how the MPC was chosen, on development seeds 100-104 (disjoint from the
                  evaluation seeds): each step of :data:`DESIGN_STEPS` adds one design choice,
                  variant ``design:<step>``; not part of ``make reproduce`` (``make design``)
+``design_check`` the last two design steps under every +-20 % variant of ``sensitivity`` on
+                 development seed 100 (variant ``design:<step>@<variant>``): the robustness
+                 check made before the evaluation runs; also ``make design``
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ import json
 import os
 import tempfile
 from dataclasses import asdict, dataclass, replace
-from functools import lru_cache
+from functools import lru_cache, partial
 from pathlib import Path
 
 import numpy as np
@@ -63,9 +66,10 @@ DESIGN_SEEDS = tuple(range(100, 105))
 FIRST_WEIGHTS = controllers.CostWeights(energy=400.0, pmv=2.0, pmv_viol=4.0, co2=200.0, co2_soft_ppm=800.0, grad=20.0)
 # every option a later step adds is off here, explicitly: a step must not inherit a later default
 _PLAIN = controllers.MPCConfig(weights=FIRST_WEIGHTS, bound_proposals=False, step_proposals=0.0, pump_min=0.0,
-                               fresh_flow_min=0.0, offset_gain=0.0)
+                               fresh_flow_min=0.0, fresh_flow_min_heating=None, offset_gain=0.0)
 _W20 = replace(controllers.CostWeights(), grad=20.0)  # the re-chosen weights, before the last step
-_FLOOR = replace(controllers.MPCConfig(), offset_gain=0.0, weights=_W20)  # before the offset-free prediction
+_ONE_FLOOR = partial(replace, controllers.MPCConfig(), fresh_flow_min_heating=None)  # before the heating floor
+_FLOOR = _ONE_FLOOR(offset_gain=0.0, weights=_W20)  # before the offset-free prediction
 DESIGN_STEPS = {
     "plain": _PLAIN,
     "bounds": replace(_PLAIN, bound_proposals=True),
@@ -78,11 +82,16 @@ DESIGN_STEPS = {
     "air_floor_0.25": replace(_FLOOR, fresh_flow_min=0.25),
     "air_floor_0.22": _FLOOR,
     # offset-free prediction (a disturbance estimate on the temperatures)
-    "offset_free": replace(controllers.MPCConfig(), weights=_W20),
-    # the last step: the pack-gradient weight 20 -> 80 (the gradient must stay ahead when the
-    # pack's internal heat differs from the model's)
+    "offset_free": _ONE_FLOOR(weights=_W20),
+    # the pack-gradient weight 20 -> 80 (the gradient must stay ahead when the pack's internal
+    # heat differs from the model's)
+    "grad_80": _ONE_FLOOR(),
+    # the last step: the outside-air floor 0.18 in heating mode (the design check on seed 100
+    # found the cold trip's energy gain negative under three of the +-20 % variants)
     "selected": controllers.MPCConfig(),
 }
+DESIGN_CHECK_STEPS = ("grad_80", "selected")
+DESIGN_CHECK_SEEDS = DESIGN_SEEDS[:1]
 RUNS_DIR = paths.RESULTS / "runs"
 
 
@@ -92,7 +101,7 @@ class Run:
     scenario: str
     controller: str  # "rule_based" or "mpc"
     model: str  # prediction model of the MPC ("" for the rule-based controller)
-    variant: str  # "nominal" or "<subsystem.field>*<factor>"
+    variant: str  # "nominal", "<subsystem.field>*<factor>", "design:<step>" or "design:<step>@<subsystem.field>*<factor>"
     seed: int
 
     def key(self) -> str:
@@ -121,6 +130,17 @@ def code_version() -> str:
     return h.hexdigest()
 
 
+def split_variant(variant: str) -> tuple[str | None, str]:
+    """(design step or None, parameter variant) of a run's variant: ``"design:grad_80@battery.r0_ref_ohm*0.8"``
+    -> ``("grad_80", "battery.r0_ref_ohm*0.8")``, ``"design:plain"`` -> ``("plain", "nominal")``."""
+    if not variant.startswith("design:"):
+        return None, variant
+    step, _, params = variant.removeprefix("design:").partition("@")
+    if step not in DESIGN_STEPS:
+        raise ValueError(f"unknown design step {step!r}; choose one of {list(DESIGN_STEPS)}")
+    return step, params or "nominal"
+
+
 def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
     """(plant params, controller params) of a variant.
 
@@ -130,7 +150,8 @@ def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
     kelvin cannot sensibly be scaled by 20 %).
     """
     nominal = PlantParams()
-    if variant == "nominal" or variant.startswith("design:"):
+    variant = split_variant(variant)[1]
+    if variant == "nominal":
         return nominal, nominal
     path, _, fac = variant.partition("*")
     factor = float(fac)
@@ -145,7 +166,7 @@ def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
 
 
 def plan(experiment: str) -> list[Run]:
-    """Every run of an experiment (``main``, ``ablation``, ``sensitivity``)."""
+    """Every run of an experiment (``main``, ``ablation``, ``sensitivity``, ``design``, ``design_check``)."""
     keys = list(scenarios.SCENARIOS)
     if experiment == "main":
         return [Run("main", s, c, m, "nominal", seed) for s in keys for seed in MAIN_SEEDS
@@ -160,7 +181,12 @@ def plan(experiment: str) -> list[Run]:
         return ([Run("design", s, "rule_based", "", "nominal", seed) for s in keys for seed in DESIGN_SEEDS]
                 + [Run("design", s, "mpc", "sciml", f"design:{step}", seed) for step in DESIGN_STEPS
                    for s in keys for seed in DESIGN_SEEDS])
-    raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation, sensitivity or design")
+    if experiment == "design_check":
+        variants = [f"{p}*{f}" for p in SENSITIVITY_PARAMS + SENSITIVITY_GUARDS for f in FACTORS]
+        return ([Run("design_check", s, "rule_based", "", v, seed) for v in variants for s in keys for seed in DESIGN_CHECK_SEEDS]
+                + [Run("design_check", s, "mpc", "sciml", f"design:{step}@{v}", seed) for step in DESIGN_CHECK_STEPS
+                   for v in variants for s in keys for seed in DESIGN_CHECK_SEEDS])
+    raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation, sensitivity, design or design_check")
 
 
 @lru_cache(maxsize=1)
@@ -177,12 +203,8 @@ def make_controller(run: Run):
         models = _models()
         if run.model not in models:
             raise ValueError(f"unknown prediction model {run.model!r}; choose one of {list(models)}")
-        cfg = controllers.MPCConfig()
-        if run.variant.startswith("design:"):
-            step = run.variant.removeprefix("design:")
-            if step not in DESIGN_STEPS:
-                raise ValueError(f"unknown design step {step!r}; choose one of {list(DESIGN_STEPS)}")
-            cfg = DESIGN_STEPS[step]
+        step = split_variant(run.variant)[0]
+        cfg = controllers.MPCConfig() if step is None else DESIGN_STEPS[step]
         return controllers.CEMMPC(models[run.model], cfg)
     raise ValueError(f"unknown controller {run.controller!r}; choose rule_based or mpc")
 
@@ -229,7 +251,7 @@ def batches(runs: list[Run], size: int = MAX_BATCH) -> list[list[Run]]:
     tasks = []
     for r in runs:
         if r.controller == "mpc":
-            design = r.variant if r.variant.startswith("design:") else ""
+            design = split_variant(r.variant)[0] or ""
             groups.setdefault((r.experiment, r.scenario, r.model, design), []).append(r)
         else:
             tasks.append([r])

@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -137,6 +139,31 @@ def test_outside_air_flow_floor_holds_in_every_plan():
     mpc.reset(scenarios.get("E"), 1)
     mpc.act(obs(t_cab=c_to_k(30.0).item(), t_amb=c_to_k(42.0).item(), co2=760.0, key="E"), None)
     assert (mpc.best[:, 1] * mpc.best[:, 3] >= 0.22 - 1e-12).all()
+
+
+def test_flow_floor_per_step_and_by_hvac_mode():
+    rng = np.random.default_rng(4)
+    plans = rng.uniform(0.0, 1.0, (50, 4, 5))
+    plans[:, 2, 1] = 0.0  # a blower at rest where the floor is 0: no division by zero
+    q = np.array([0.22, 0.18, 0.0, 0.3])
+    controllers.fresh_flow_floor(plans, q)
+    assert np.isfinite(plans).all()
+    assert (plans[..., 1] * plans[..., 3] >= q - 1e-12).all()
+    assert (plans[:, 2, 1] == 0.0).all()
+    # the MPC's floor follows the forecast's mode: 0.22 in cooling, 0.18 in heating
+    cfg = controllers.MPCConfig(horizon=10, samples=32, iterations=2, first_iterations=3)
+    mpc = controllers.CEMMPC(surrogates.Nominal(P), cfg)
+    d = np.tile([10e3, c_to_k(30.0).item(), 500.0, 2.0], (10, 1))
+    d[6:, 1] = c_to_k(-10.0).item()
+    np.testing.assert_array_equal(mpc.flow_floor(d, P), [0.22] * 6 + [0.18] * 4)
+    same = controllers.CEMMPC(surrogates.Nominal(P), replace(cfg, fresh_flow_min_heating=None))
+    np.testing.assert_array_equal(same.flow_floor(d, P), np.full(10, 0.22))
+    mpc.reset(scenarios.get("REAL_cold"), 1)
+    mpc.act(obs(t_cab=c_to_k(15.0).item(), t_amb=c_to_k(-20.0).item(), t_batt=c_to_k(-10.0).item(), key="REAL_cold"), None)
+    q_plan = mpc.best[:, 1] * mpc.best[:, 3]
+    assert (q_plan >= 0.18 - 1e-12).all()
+    with pytest.raises(ValueError, match="fresh_flow_min_heating"):
+        controllers.MPCConfig(fresh_flow_min_heating=1.5)
 
 
 def test_mpcs_deciding_in_lock_step_equal_their_own_episodes():

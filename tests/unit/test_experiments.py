@@ -65,7 +65,7 @@ def test_statistics_on_a_unanimous_sample():
 
 
 def test_batches_group_mpc_runs_that_can_decide_together():
-    runs = ex.plan("main") + ex.plan("sensitivity") + ex.plan("design")
+    runs = ex.plan("main") + ex.plan("sensitivity") + ex.plan("design") + ex.plan("design_check")
     tasks = ex.batches(runs)
     flat = [r for t in tasks for r in t]
     assert sorted(flat, key=lambda r: r.key()) == sorted(runs, key=lambda r: r.key())  # each run exactly once
@@ -73,12 +73,30 @@ def test_batches_group_mpc_runs_that_can_decide_together():
         assert 1 <= len(t) <= ex.MAX_BATCH
         assert len({(r.scenario, r.controller, r.model) for r in t}) == 1
         assert t[0].controller == "mpc" or len(t) == 1
-        assert len({r.variant for r in t if r.variant.startswith("design:")}) <= 1
+        assert len({ex.split_variant(r.variant)[0] for r in t}) == 1  # one MPC design per batch
     main_mpc = [t for t in tasks if t[0].experiment == "main" and t[0].controller == "mpc"]
     assert sorted(len(t) for t in main_mpc) == [15] * 6  # one batch of all seeds per scenario
     sens = [len(t) for t in tasks if t[0].experiment == "sensitivity" and t[0].controller == "mpc"]
     assert sorted(set(sens)) == [11]  # 22 variants a scenario: two near-equal batches
+    check = [len(t) for t in tasks if t[0].experiment == "design_check" and t[0].controller == "mpc"]
+    assert sorted(set(check)) == [11] and len(check) == 2 * 2 * 6  # per design step as in sensitivity
     assert ex.batches([]) == []
+
+
+def test_design_check_variants():
+    assert ex.split_variant("design:grad_80@battery.r0_ref_ohm*0.8") == ("grad_80", "battery.r0_ref_ohm*0.8")
+    assert ex.split_variant("design:plain") == ("plain", "nominal")
+    assert ex.split_variant("cabin.ua_W_K*1.2") == (None, "cabin.ua_W_K*1.2")
+    with pytest.raises(ValueError, match="unknown design step"):
+        ex.split_variant("design:nope@cabin.ua_W_K*1.2")
+    plant_p, ctrl_p = ex.variant_params("design:selected@battery.r0_ref_ohm*0.8")
+    assert plant_p.battery.r0_ref_ohm == pytest.approx(0.8 * ctrl_p.battery.r0_ref_ohm)
+    runs = ex.plan("design_check")
+    assert {r.seed for r in runs} == set(ex.DESIGN_CHECK_SEEDS) and not set(ex.DESIGN_CHECK_SEEDS) & set(ex.MAIN_SEEDS)
+    mpc = [r for r in runs if r.controller == "mpc"]
+    assert len(mpc) == len(ex.DESIGN_CHECK_STEPS) * 22 * 6 and len(runs) - len(mpc) == 22 * 6
+    cfg = ex.make_controller(mpc[0]).cfg
+    assert cfg == ex.DESIGN_STEPS[ex.split_variant(mpc[0].variant)[0]]
 
 
 def test_each_design_step_adds_exactly_its_own_choice():
@@ -95,10 +113,12 @@ def test_each_design_step_adds_exactly_its_own_choice():
                 ("steps", "pump_floor", {"pump_min"}), ("pump_floor", "weights", {"weights"}),
                 ("weights", "air_floor_0.20", {"fresh_flow_min"}), ("weights", "air_floor_0.25", {"fresh_flow_min"}),
                 ("weights", "air_floor_0.22", {"fresh_flow_min"}), ("air_floor_0.22", "offset_free", {"offset_gain"}),
-                ("offset_free", "selected", {"weights"})]
+                ("offset_free", "grad_80", {"weights"}), ("grad_80", "selected", {"fresh_flow_min_heating"})]
     for a, b, what in expected:
         assert changed(s[a], s[b]) == what, (a, b)
     assert s["plain"].fresh_flow_min == 0.0 and s["plain"].offset_gain == 0.0 and not s["plain"].bound_proposals
     assert s["selected"] == controllers.MPCConfig()  # the paper's MPC is the last step
     assert list(s) == ["plain", "bounds", "steps", "pump_floor", "weights", "air_floor_0.20", "air_floor_0.25",
-                       "air_floor_0.22", "offset_free", "selected"]
+                       "air_floor_0.22", "offset_free", "grad_80", "selected"]
+    # every step before the last keeps one outside-air floor for both modes
+    assert all(s[k].fresh_flow_min_heating is None for k in list(s)[:-1])
