@@ -16,10 +16,12 @@
 # gets the shared forecaster's preview.
 #
 # The second part shows how the MPC was chosen, on development seeds disjoint from the
-# evaluation seeds: `results/runs/design.csv` (`make design`, not rerun by `make reproduce`).
+# evaluation seeds: `results/runs/design.csv` and `design_check.csv` (`make design`, not rerun
+# by `make reproduce`).
 #
 # Outputs: `results/figures/fig08_closed_loop.{pdf,png}`, `results/tables/tab09_closed_loop_E.{csv,tex}`,
-# `results/tables/tab10c_mpc_design.{csv,tex}`, `results/values/controllers.tex`.
+# `results/tables/tab10c_mpc_design.{csv,tex}`, `results/tables/tab10d_design_check.{csv,tex}`,
+# `results/values/{controllers,design,design_check}.tex`.
 
 # %%
 import matplotlib.pyplot as plt
@@ -102,14 +104,14 @@ report.write_values("controllers", {
 # coordinate-step proposals; the pump floor R4 also keeps; the re-chosen weights; an
 # outside-air flow floor (blower x fresh fraction), tried at the production floor's flow at
 # full blower (0.20), above it (0.25) and at the chosen 0.22; offset-free prediction (a
-# disturbance estimate on the temperatures); and a heavier pack-gradient weight, the paper's
-# MPC.  Per step:
+# disturbance estimate on the temperatures); a heavier pack-gradient weight; and a lower
+# outside-air floor in heating mode, the paper's MPC.  Per step:
 # of the 30 scenario x metric cells, how many have a positive mean gain and how many are
 # positive on every development seed, and the worst cell.
 
 # %%
 if not (ex.RUNS_DIR / "design.csv").is_file():
-    raise FileNotFoundError("results/runs/design.csv is missing: run `make design` (about 6 min)")
+    raise FileNotFoundError("results/runs/design.csv is missing: run `make design` (about 20 min)")
 design = ex.load("design")
 rb = design[design.controller == "rule_based"]
 rows = []
@@ -146,8 +148,61 @@ report.write_values("design", {"DesignSeeds": (len(ex.DESIGN_SEEDS), "d"), "Desi
                                "DesignOffsetWorstSeed": (float(by_step.loc["offset_free"].worst_seed_gain_pct), ".2f"),
                                "DesignGradWeightBefore": (ex.DESIGN_STEPS["offset_free"].weights.grad, ".0f"),
                                "MpcGradWeight": (controllers.MPCConfig().weights.grad, ".0f"),
+                               "DesignGradAllSeeds": (int(by_step.loc["grad_80"].cells_all_seeds_positive), "d"),
+                               "DesignGradWorstSeed": (float(by_step.loc["grad_80"].worst_seed_gain_pct), ".2f"),
                                "DesignAirLow": (ex.DESIGN_STEPS["air_floor_0.20"].fresh_flow_min, ".2f"),
                                "DesignAirHigh": (ex.DESIGN_STEPS["air_floor_0.25"].fresh_flow_min, ".2f"),
                                "MpcFreshMin": (controllers.MPCConfig().fresh_min, ".2f"),
-                               "MpcFreshFlowMin": (controllers.MPCConfig().fresh_flow_min, ".2f")})
+                               "MpcFreshFlowMin": (controllers.MPCConfig().fresh_flow_min, ".2f"),
+                               "MpcFreshFlowMinHeating": (controllers.MPCConfig().fresh_flow_min_heating, ".2f")})
 sel
+
+# %% [markdown]
+# ## The robustness check before the evaluation (development seed 100)
+# The last two design steps under every +-20 % variant of the sensitivity study, on
+# development seed 100 (`results/runs/design_check.csv`): the controllers keep the nominal
+# design, the plant (or the shield's thresholds) changes.  `grad_80` failed this check in the
+# cold trip's energy, which the heating-mode air floor of `selected` was added for.
+
+# %%
+if not (ex.RUNS_DIR / "design_check.csv").is_file():
+    raise FileNotFoundError("results/runs/design_check.csv is missing: run `make design`")
+check = ex.load("design_check")
+rb_check = check[check.controller == "rule_based"]
+rows, low = [], {}
+for step in ex.DESIGN_CHECK_STEPS:
+    cand = check[check.variant.str.startswith(f"design:{step}@")]
+    cand = cand.assign(variant=[ex.split_variant(v)[1] for v in cand.variant])
+    gc = ex.gains(pd.concat([rb_check, cand]), by=("variant", "scenario"))
+    w = gc.loc[gc.gain_pct.idxmin()]
+    neg = gc[gc.gain_pct <= 0]
+    low[step] = neg
+    rows.append({"step": step, "cells": len(gc), "cells_positive": int((gc.gain_pct > 0).sum()),
+                 "worst_gain_pct": float(w.gain_pct),
+                 "worst_cell": f"{report.latex_escape(w.scenario)}/{metrics.LABELS[w.metric]}, "
+                               f"{report.latex_escape(w.variant)}"})
+chk = pd.DataFrame(rows)
+report.save_table(chk, "tab10d_design_check", formats={"worst_gain_pct": ".2f"},
+                  tex_columns={"step": "design step", "cells": "cells", "cells_positive": "gain $>0$",
+                               "worst_gain_pct": "worst [\\%]", "worst_cell": "worst cell (variant)"},
+                  raw_latex=("worst_cell",))
+by_chk = chk.set_index("step")
+# what the outside-air floor costs on the cold day: heat to bring 0.01 of the blower's maximum
+# flow from the mean outside temperature to the setpoint, and the heating floor in L/s
+cold = scenarios.get("REAL_cold")
+t_out = float(cold.disturbances(ex.DESIGN_CHECK_SEEDS[0], P.vehicle).t_amb_K.mean())
+hp_, cab_ = P.heat_pump, P.cabin
+q_per_hundredth = 0.01 * hp_.m_blow_max_kg_s * cab_.cp_air_J_kgK * (cold.t_set_K - t_out)
+floor_lps = cfg.fresh_flow_min_heating * hp_.m_blow_max_kg_s / cab_.rho_air_kg_m3 * 1e3
+report.write_values("design_check", {
+    "FloorColdAmbientC": (float(k_to_c(t_out)), ".0f"), "FloorHeatPerHundredthW": (q_per_hundredth, ".0f"),
+    "FloorHeatingLps": (floor_lps, ".0f"),
+    "DesignCheckSeed": (ex.DESIGN_CHECK_SEEDS[0], "d"), "DesignCheckCells": (int(by_chk.cells.iloc[0]), "d"),
+    "DesignCheckGradPositive": (int(by_chk.loc["grad_80"].cells_positive), "d"),
+    "DesignCheckGradNegative": (int(len(low["grad_80"])), "d"),
+    "DesignCheckGradWorst": (float(by_chk.loc["grad_80"].worst_gain_pct), ".2f"),
+    "DesignCheckSelectedPositive": (int(by_chk.loc["selected"].cells_positive), "d"),
+    "DesignCheckSelectedWorst": (float(by_chk.loc["selected"].worst_gain_pct), ".2f"),
+})
+print(low["grad_80"][["variant", "scenario", "metric", "gain_pct"]].to_string(index=False))
+chk

@@ -67,6 +67,7 @@ report.write_values("sensitivity", {"SensVariants": (g.variant.nunique(), "d"),
                                     "SensCellsNegativeGrad": (int(n_neg.get("grad_mean_K", 0)), "d"),
                                     "SensCellsNegativeComfort": (int(n_neg.get("comfort_rmse", 0)), "d"),
                                     "SensWorstMeanGain": (float(worst.min()), ".1f"),
+                                    "SensWorstCellGain": (float(cells.min()), ".2f"),
                                     "SensPositive": (int((worst > 0).sum()), "d"),
                                     "SensComparisons": (int(len(worst)), "d")})
 worst.sort_values().head(10)

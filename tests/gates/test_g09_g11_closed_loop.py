@@ -14,7 +14,7 @@ CLAIM9 = "shielded Sci-ML MPC beats rule-based in all 30 scenario x metric means
 CLAIM10 = "all 30 comparisons: Holm-corrected Wilcoxon p < 0.01 and rank-biserial = 1.0 (15 seeds)"
 CLAIM11 = "every gain stays positive under every +-20 % perturbation"
 CLAIM13 = "zero hard-constraint violations under the shield; sampled runs re-run exactly"
-EXPERIMENTS = ("main", "ablation", "sensitivity", "design")
+EXPERIMENTS = ("main", "ablation", "sensitivity", "design", "design_check")
 
 
 @pytest.fixture(scope="module")
@@ -53,9 +53,6 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="measured 658/660 (all 110 variant-metric means over scenarios positive): "
-                   "both exceptions are REAL_cold's energy, with a 20 % heavier core (-0.3 %) or a 20 % lower R0 "
-                   "(-0.9 %) (results/tables/tab12_sensitivity)")
 def test_g11_gains_stay_positive_under_perturbation(gate):
     sens = ex.load("sensitivity")
     g = ex.gains(sens, by=("variant", "scenario"))
