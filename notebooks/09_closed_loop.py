@@ -16,14 +16,16 @@
 # over the 30 (pingouin). Reads `results/runs/main.csv` (`make experiments`).
 #
 # Outputs: `results/tables/tab10_main_gains.{csv,tex}`, `results/tables/tab10b_main_kpis.{csv,tex}`,
-# `results/figures/fig09_main_gains.{pdf,png}`, `results/values/closed_loop.tex`.
+# `results/figures/fig09_main_gains.{pdf,png}`, `results/figures/fig09b_worst_seed.{pdf,png}`,
+# `results/values/closed_loop.tex`, `results/values/closed_loop_worst.tex`.
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import experiments as ex, metrics, report, scenarios
+from openev import controllers, episode, experiments as ex, metrics, report, scenarios
+from openev.params import PlantParams
 
 runs = ex.load("main")
 g = ex.gains(runs)
@@ -77,3 +79,62 @@ for m, name in (("energy_kWh", "Energy"), ("comfort_rmse", "Comfort"), ("co2_max
     vals[f"RealHotGain{name}"] = (real.loc[m, "mean_gain_pct"], ".1f")
 report.write_values("closed_loop", vals)
 vals
+
+# %% [markdown]
+# ## The worst per-seed gain, up close
+# The one cell whose unanimity breaks, re-run with its trajectories: the worst seed against
+# the seed with the cell's median gain (same scenario, same MPC).  From the end of the pull-down
+# allowance to the middle of the trip: the compressor and blower commands, the pack's share, and how much of its request
+# the cabin side of the heat pump delivers (the approach-temperature saturation
+# sigma = Q_cab / ((1 - s) COP P_comp eta_cab), 1 = unsaturated).
+
+# %%
+P = PlantParams()
+worst = g.loc[g.gain_pct.idxmin()]
+cell = g[(g.scenario == worst.scenario) & (g.metric == worst.metric)].reset_index(drop=True)
+typical = cell.loc[(cell.gain_pct - cell.gain_pct.median()).abs().idxmin()]
+seeds = [int(worst.seed), int(typical.seed)]
+close_runs = [ex.Run("main", worst.scenario, "mpc", "sciml", "nominal", sd) for sd in seeds]
+done = episode.run_episodes(scenarios.get(worst.scenario), [ex.make_controller(r) for r in close_runs], seeds,
+                            forecasters=[controllers.Forecaster(horizon=controllers.MPCConfig().horizon) for _ in seeds])
+for r, (_, k) in zip(close_runs, done):  # the re-run is the committed run
+    committed = runs[(runs.scenario == r.scenario) & (runs.controller == "mpc") & (runs.seed == r.seed)]
+    assert abs(k[worst.metric] / float(committed[worst.metric].iloc[0]) - 1.0) < 1e-9, r
+
+
+def sigma_cab(f):
+    req = (1.0 - f.s_batt) * f.cop * f.p_comp_W * P.heat_pump.eta_cab
+    return np.where(req > 1.0, f.q_cab_hvac_W.abs() / np.maximum(req, 1.0), np.nan)
+
+
+mid = {}
+fig, axes = plt.subplots(1, 4, figsize=(16, 3.4), sharex=True)
+for (f, _), sd, ls in zip(done, seeds, ("-", "--")):
+    t = f.time_s.to_numpy() / 60.0
+    w = (f.time_s >= P.guards.pulldown_s) & (f.time_s <= 0.5 * f.time_s.max())
+    sig = sigma_cab(f)
+    mid[sd] = {"comp": f.u_comp[w].mean(), "blow": f.u_blow[w].mean(), "share": f.s_batt[w].mean(),
+               "sigma": float(np.nanmean(sig[w.to_numpy()])), "grad_mK": 1e3 * f.grad_K[w].abs().mean()}
+    label = f"seed {sd} ({'worst' if sd == seeds[0] else 'median'} {metrics.LABELS[worst.metric]} gain)"
+    smooth = lambda a: pd.Series(np.asarray(a, dtype=float)).rolling(60, min_periods=1).mean()  # noqa: E731
+    for ax, y, name in zip(axes, (f.u_comp, f.u_blow, f.s_batt, sig),
+                           ("compressor command", "blower command", "pack share s", "cabin-side delivery sigma")):
+        ax.plot(t, smooth(y), ls, lw=1.0, label=label)
+        ax.set(title=name, xlabel="time [min]")
+        ax.grid(alpha=0.3)
+for ax in axes:
+    ax.axvspan(P.guards.pulldown_s / 60.0, 0.5 * t.max(), color="0.9", zorder=0)
+axes[0].legend(fontsize=7)
+fig.suptitle(f"Scenario {worst.scenario}, MPC: the worst seed against the median seed (1-min means; shaded: pull-down end to mid-trip)",
+             fontsize=10)
+fig.tight_layout()
+report.save_figure(fig, "fig09b_worst_seed")
+w_, t_ = mid[seeds[0]], mid[seeds[1]]
+report.write_values("closed_loop_worst", {
+    "WorstSeed": (seeds[0], "d"), "TypicalSeed": (seeds[1], "d"),
+    "WorstSeedCompMid": (w_["comp"], ".2f"), "TypicalSeedCompMid": (t_["comp"], ".2f"),
+    "WorstSeedBlowMid": (w_["blow"], ".2f"), "TypicalSeedBlowMid": (t_["blow"], ".2f"),
+    "WorstSeedShareMid": (w_["share"], ".3f"), "TypicalSeedShareMid": (t_["share"], ".3f"),
+    "WorstSeedSigmaMid": (w_["sigma"], ".2f"), "TypicalSeedSigmaMid": (t_["sigma"], ".2f"),
+    "WorstSeedGradMid": (w_["grad_mK"], ".0f"), "TypicalSeedGradMid": (t_["grad_mK"], ".0f")})
+pd.DataFrame(mid)
