@@ -184,7 +184,7 @@ class CostWeights:
     t_batt_soft_K: float = c_to_k(35.0).item()
     t_batt_soft_min_K: float = c_to_k(5.0).item()
     t_batt_cold: float = 0.5
-    grad: float = 80.0  # 20 before the last design step (experiments.DESIGN_STEPS)
+    grad: float = 80.0  # 20 before the design step grad_80 (experiments.DESIGN_STEPS)
     grad_viol: float = 20.0
     grad_soft_K: float = 1.0
     soh: float = 0.2
@@ -363,7 +363,7 @@ class MPCConfig:
     # an outside-air rate, not a fraction): 0.22 = the production floor at full blower + 10 %
     fresh_flow_min: float = 0.22
     # ... in heating mode (None: the same as fresh_flow_min).  Outside air is dearest in the
-    # cold: at -22 degC each 0.01 of floor is ~70 W of heat; 0.18 is still 11 L/s per occupant
+    # cold: at -22 degC each 0.01 of floor is ~67 W of heat; 0.18 is still 22 L/s (notebook 08)
     fresh_flow_min_heating: float | None = 0.18
     # offset-free prediction: the disturbance estimate b of the four temperatures is an
     # exponential average of the one-step prediction errors with this weight on the newest

@@ -67,7 +67,7 @@ FIRST_WEIGHTS = controllers.CostWeights(energy=400.0, pmv=2.0, pmv_viol=4.0, co2
 # every option a later step adds is off here, explicitly: a step must not inherit a later default
 _PLAIN = controllers.MPCConfig(weights=FIRST_WEIGHTS, bound_proposals=False, step_proposals=0.0, pump_min=0.0,
                                fresh_flow_min=0.0, fresh_flow_min_heating=None, offset_gain=0.0)
-_W20 = replace(controllers.CostWeights(), grad=20.0)  # the re-chosen weights, before the last step
+_W20 = replace(controllers.CostWeights(), grad=20.0)  # the re-chosen weights, before the step grad_80
 _ONE_FLOOR = partial(replace, controllers.MPCConfig(), fresh_flow_min_heating=None)  # before the heating floor
 _FLOOR = _ONE_FLOOR(offset_gain=0.0, weights=_W20)  # before the offset-free prediction
 DESIGN_STEPS = {
