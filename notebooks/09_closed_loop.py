@@ -107,6 +107,11 @@ def sigma_cab(f):
     return np.where(req > 1.0, f.q_cab_hvac_W.abs() / np.maximum(req, 1.0), np.nan)
 
 
+def smooth(a):
+    """One-minute running mean of a 1 s series."""
+    return pd.Series(np.asarray(a, dtype=float)).rolling(60, min_periods=1).mean()
+
+
 mid = {}
 fig, axes = plt.subplots(1, 4, figsize=(16, 3.4), sharex=True)
 for (f, _), sd, ls in zip(done, seeds, ("-", "--")):
@@ -116,7 +121,6 @@ for (f, _), sd, ls in zip(done, seeds, ("-", "--")):
     mid[sd] = {"comp": f.u_comp[w].mean(), "blow": f.u_blow[w].mean(), "share": f.s_batt[w].mean(),
                "sigma": float(np.nanmean(sig[w.to_numpy()])), "grad_mK": 1e3 * f.grad_K[w].abs().mean()}
     label = f"seed {sd} ({'worst' if sd == seeds[0] else 'median'} {metrics.LABELS[worst.metric]} gain)"
-    smooth = lambda a: pd.Series(np.asarray(a, dtype=float)).rolling(60, min_periods=1).mean()  # noqa: E731
     for ax, y, name in zip(axes, (f.u_comp, f.u_blow, f.s_batt, sig),
                            ("compressor command", "blower command", "pack share s", "cabin-side delivery sigma")):
         ax.plot(t, smooth(y), ls, lw=1.0, label=label)
