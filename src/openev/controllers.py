@@ -373,6 +373,10 @@ class MPCConfig:
     first_iterations: int = 8  # iterations of the very first decision (no warm start yet)
     bound_proposals: bool = True  # each iteration, also try the mean with one input held at a bound
     step_proposals: float = 0.1  # ... and the mean with one input shifted by +-this over the horizon
+    # ... and the rule-based controller's command of this instant held over the horizon (a
+    # shadow RuleBased on the MPC's own observations): a plan the production logic would run
+    # is always among the candidates, so the chosen plan never costs more under the model
+    baseline_proposal: bool = True
     weights: CostWeights = field(default_factory=CostWeights)
 
     def __post_init__(self):
@@ -382,7 +386,8 @@ class MPCConfig:
             q = getattr(self, name)
             if q is not None and not 0.0 <= q <= 1.0:
                 raise ValueError(f"{name}={q} must lie in [0, 1] (a fraction of the blower's maximum flow)")
-        n_struct = 2 + 2 * N_U * (int(self.bound_proposals) + int(self.step_proposals > 0.0))
+        n_struct = (2 + 2 * N_U * (int(self.bound_proposals) + int(self.step_proposals > 0.0))
+                    + int(self.baseline_proposal))
         if self.samples < n_struct + self.elites:
             raise ValueError(f"samples={self.samples} leaves too few random plans: need at least "
                              f"{n_struct} structured candidates + {self.elites} elites")
@@ -395,8 +400,9 @@ class CEMMPC:
     (the previous plan shifted by one step), clip to the actuator envelope, roll them out
     with the prediction model on the forecast, keep the ``elites`` cheapest, refit mean and
     standard deviation, ``iterations`` times; apply the first command of the best plan
-    through the :class:`Shield`.  The mean plan, the previous best (shifted) and the
-    :func:`structured_proposals` of the current mean are always among the candidates.
+    through the :class:`Shield`.  The mean plan, the previous best (shifted), the
+    :func:`structured_proposals` of the current mean and (``baseline_proposal``) the
+    rule-based command of this instant held over the horizon are always among the candidates.
     """
 
     def __init__(self, model, config: MPCConfig | None = None, shield: Shield | None = None,
@@ -414,6 +420,9 @@ class CEMMPC:
         self.best = None
         self.offset = np.zeros(plant.N_X)  # disturbance estimate (offset-free prediction)
         self._x_pred = None  # the model's prediction of this step's outcome
+        # the shadow production controller of the baseline proposal (its PI integral and
+        # hysteresis states follow this MPC's closed loop)
+        self._baseline = RuleBased() if self.cfg.baseline_proposal else None
 
     def _update_offset(self, obs: Observation) -> None:
         g = self.cfg.offset_gain
@@ -447,9 +456,10 @@ class CEMMPC:
         heating = c.fresh_flow_min if c.fresh_flow_min_heating is None else c.fresh_flow_min_heating
         return np.where(d[:, 1] >= p.heat_pump.t_mode_switch_K, c.fresh_flow_min, heating)
 
-    def _candidates(self, mean, sigma, best_plan, lo, q_min) -> np.ndarray:
+    def _candidates(self, mean, sigma, best_plan, lo, q_min, u_base=None) -> np.ndarray:
         """One CEM iteration's plans ``[samples, H, 5]``, drawn from this controller's own stream;
-        ``q_min[H]`` is the outside-air flow floor (:meth:`flow_floor`)."""
+        ``q_min[H]`` is the outside-air flow floor (:meth:`flow_floor`), ``u_base[5]`` the
+        shadow rule-based command (``None``: no baseline proposal)."""
         c = self.cfg
         h = c.horizon
         n_blocks = -(-h // c.block)
@@ -459,6 +469,8 @@ class CEMMPC:
         plans[1] = np.clip(best_plan, lo, 1.0)
         props = structured_proposals(mean, lo, c)
         plans[2:2 + len(props)] = props
+        if u_base is not None:
+            plans[2 + len(props)] = np.clip(u_base, lo, 1.0)
         if np.any(q_min > 0.0):
             fresh_flow_floor(plans, q_min)
         return plans
@@ -485,6 +497,7 @@ class CEMMPC:
         d = np.stack([m._warm_start(o, f) for m, o, f in zip(mpcs, observations, forecasts)])  # [B, H, 4]
         for m, o in zip(mpcs, observations):
             m._update_offset(o)
+        u_base = [m._baseline.act(o) if c.baseline_proposal else None for m, o in zip(mpcs, observations)]
         bias = np.repeat(np.stack([m.offset for m in mpcs]), n, axis=0) if c.offset_gain > 0.0 else None
         x0 = np.repeat(np.stack([o.x for o in observations]), n, axis=0)
         dd = np.repeat(d, n, axis=0)
@@ -498,7 +511,7 @@ class CEMMPC:
         best_j, best_plan = [np.inf] * n_mem, [m.best for m in mpcs]
         iters = c.first_iterations if o0.time_s == 0 else c.iterations
         for it in range(iters):
-            plans = np.concatenate([m._candidates(mean[b], sigma[b], best_plan[b], lo, q_min[b]) for b, m in enumerate(mpcs)])
+            plans = np.concatenate([m._candidates(mean[b], sigma[b], best_plan[b], lo, q_min[b], u_base[b]) for b, m in enumerate(mpcs)])
             xs = surrogates.rollout(m0.model, x0, plans, dd, bias=bias)
             j_all = stage_cost(xs, plans, u_prev, dd, o0, c.weights)
             j_all = np.where(np.isfinite(j_all), j_all, np.inf)

@@ -61,14 +61,18 @@ SENSITIVITY_PARAMS = ("cabin.c_air_J_K", "cabin.c_trim_J_K", "cabin.ua_W_K", "ca
                       "battery.ha_W_K", "battery.c_core_J_K")
 SENSITIVITY_GUARDS = ("guards.co2_guard_ppm", "guards.t_batt_guard_margin")
 FACTORS = (0.8, 1.2)
+# the one-at-a-time perturbations of the sensitivity study and of the design check
+SENSITIVITY_VARIANTS = tuple(f"{p}*{f}" for p in SENSITIVITY_PARAMS + SENSITIVITY_GUARDS for f in FACTORS)
 DESIGN_SEEDS = tuple(range(100, 105))
 # the first cost weights (before the selection) and the path to the paper's MPC
 FIRST_WEIGHTS = controllers.CostWeights(energy=400.0, pmv=2.0, pmv_viol=4.0, co2=200.0, co2_soft_ppm=800.0, grad=20.0)
 # every option a later step adds is off here, explicitly: a step must not inherit a later default
 _PLAIN = controllers.MPCConfig(weights=FIRST_WEIGHTS, bound_proposals=False, step_proposals=0.0, pump_min=0.0,
-                               fresh_flow_min=0.0, fresh_flow_min_heating=None, offset_gain=0.0)
+                               fresh_flow_min=0.0, fresh_flow_min_heating=None, offset_gain=0.0,
+                               baseline_proposal=False)
 _W20 = replace(controllers.CostWeights(), grad=20.0)  # the re-chosen weights, before the step grad_80
-_ONE_FLOOR = partial(replace, controllers.MPCConfig(), fresh_flow_min_heating=None)  # before the heating floor
+_NO_BASELINE = replace(controllers.MPCConfig(), baseline_proposal=False)  # before the baseline proposal
+_ONE_FLOOR = partial(replace, _NO_BASELINE, fresh_flow_min_heating=None)  # before the heating floor
 _FLOOR = _ONE_FLOOR(offset_gain=0.0, weights=_W20)  # before the offset-free prediction
 DESIGN_STEPS = {
     "plain": _PLAIN,
@@ -86,11 +90,15 @@ DESIGN_STEPS = {
     # the pack-gradient weight 20 -> 80 (the gradient must stay ahead when the pack's internal
     # heat differs from the model's)
     "grad_80": _ONE_FLOOR(),
-    # the last step: the outside-air floor 0.18 in heating mode (the design check on seed 100
-    # found the cold trip's energy gain negative under three of the +-20 % variants)
+    # the outside-air floor 0.18 in heating mode (the design check on seed 100 found the cold
+    # trip's energy gain negative under three of the +-20 % variants)
+    "heat_floor": _NO_BASELINE,
+    # the last step: the rule-based command held over the horizon joins the candidates (the
+    # evaluation of heat_floor lost energy on one seed of D, where the sampler missed a cheaper
+    # plan the model knew of)
     "selected": controllers.MPCConfig(),
 }
-DESIGN_CHECK_STEPS = ("grad_80", "selected")
+DESIGN_CHECK_STEPS = ("grad_80", "heat_floor", "selected")
 DESIGN_CHECK_SEEDS = DESIGN_SEEDS[:1]
 RUNS_DIR = paths.RESULTS / "runs"
 
@@ -174,18 +182,16 @@ def plan(experiment: str) -> list[Run]:
     if experiment == "ablation":
         return [Run("ablation", s, "mpc", m, "nominal", seed) for s in keys for seed in ABLATION_SEEDS for m in MODELS]
     if experiment == "sensitivity":
-        variants = [f"{p}*{f}" for p in SENSITIVITY_PARAMS + SENSITIVITY_GUARDS for f in FACTORS]
-        return [Run("sensitivity", s, c, m, v, seed) for v in variants for s in keys for seed in SENSITIVITY_SEEDS
+        return [Run("sensitivity", s, c, m, v, seed) for v in SENSITIVITY_VARIANTS for s in keys for seed in SENSITIVITY_SEEDS
                 for c, m in (("rule_based", ""), ("mpc", "sciml"))]
     if experiment == "design":
         return ([Run("design", s, "rule_based", "", "nominal", seed) for s in keys for seed in DESIGN_SEEDS]
                 + [Run("design", s, "mpc", "sciml", f"design:{step}", seed) for step in DESIGN_STEPS
                    for s in keys for seed in DESIGN_SEEDS])
     if experiment == "design_check":
-        variants = [f"{p}*{f}" for p in SENSITIVITY_PARAMS + SENSITIVITY_GUARDS for f in FACTORS]
-        return ([Run("design_check", s, "rule_based", "", v, seed) for v in variants for s in keys for seed in DESIGN_CHECK_SEEDS]
+        return ([Run("design_check", s, "rule_based", "", v, seed) for v in SENSITIVITY_VARIANTS for s in keys for seed in DESIGN_CHECK_SEEDS]
                 + [Run("design_check", s, "mpc", "sciml", f"design:{step}@{v}", seed) for step in DESIGN_CHECK_STEPS
-                   for v in variants for s in keys for seed in DESIGN_CHECK_SEEDS])
+                   for v in SENSITIVITY_VARIANTS for s in keys for seed in DESIGN_CHECK_SEEDS])
     raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation, sensitivity, design or design_check")
 
 

@@ -244,3 +244,38 @@ def test_offset_estimate_converges_to_a_constant_model_error():
     assert mpc.step_info()["offset_air_K"] == pytest.approx(err[3] * (1.0 - 0.7 ** (n - 1)), rel=1e-9)
     with pytest.raises(ValueError, match="offset_gain"):
         controllers.MPCConfig(offset_gain=1.5)
+
+
+def test_baseline_proposal_bounds_the_chosen_plans_model_cost():
+    """With the baseline proposal the chosen plan never costs more, under the MPC's own model,
+    than holding the shadow rule-based command over the horizon; without it a small sampler can."""
+    from openev import experiments
+
+    model = experiments._models()["sciml"]
+    cfg = controllers.MPCConfig(horizon=10, samples=16, elites=4, iterations=1, first_iterations=1, sigma0=0.6,
+                                bound_proposals=False, step_proposals=0.0)
+    o = obs(t_cab=c_to_k(31.0).item(), t_amb=c_to_k(35.0).item(), t_batt=c_to_k(36.0).item(), key="C")
+    d = np.tile(o.d, (cfg.horizon, 1))
+
+    def baseline_cost(c):
+        m = controllers.CEMMPC(model, c)
+        plan = np.tile(controllers.RuleBased().act(o), (1, c.horizon, 1))
+        plan = np.clip(plan, [0, 0, c.pump_min, c.fresh_min, 0], 1.0)
+        controllers.fresh_flow_floor(plan, m.flow_floor(d, P))
+        xs = surrogates.rollout(model, o.x[None], plan, d[None], bias=np.zeros((1, plant.N_X)))
+        return float(controllers.stage_cost(xs, plan, o.u_prev, d[None], o, c.weights)[0])
+
+    worse = 0
+    for seed in range(6):
+        for c in (cfg, replace(cfg, baseline_proposal=False)):
+            mpc = controllers.CEMMPC(model, c)
+            mpc.reset(scenarios.get("C"), seed)
+            mpc.act(o, None)
+            j_base = baseline_cost(c)
+            if c.baseline_proposal:
+                assert mpc.step_info()["cost"] <= j_base * (1 + 1e-12)
+                assert mpc._baseline.batt_on  # the shadow controller saw the 36 degC pack (R4)
+            else:
+                worse += mpc.step_info()["cost"] > j_base
+                assert mpc._baseline is None
+    assert worse > 0  # the check above can fail: here the random plans alone do not always beat the baseline

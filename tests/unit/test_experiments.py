@@ -79,7 +79,7 @@ def test_batches_group_mpc_runs_that_can_decide_together():
     sens = [len(t) for t in tasks if t[0].experiment == "sensitivity" and t[0].controller == "mpc"]
     assert sorted(set(sens)) == [11]  # 22 variants a scenario: two near-equal batches
     check = [len(t) for t in tasks if t[0].experiment == "design_check" and t[0].controller == "mpc"]
-    assert sorted(set(check)) == [11] and len(check) == 2 * 2 * 6  # per design step as in sensitivity
+    assert sorted(set(check)) == [11] and len(check) == 2 * len(ex.DESIGN_CHECK_STEPS) * 6  # per step as in sensitivity
     assert ex.batches([]) == []
 
 
@@ -113,12 +113,14 @@ def test_each_design_step_adds_exactly_its_own_choice():
                 ("steps", "pump_floor", {"pump_min"}), ("pump_floor", "weights", {"weights"}),
                 ("weights", "air_floor_0.20", {"fresh_flow_min"}), ("weights", "air_floor_0.25", {"fresh_flow_min"}),
                 ("weights", "air_floor_0.22", {"fresh_flow_min"}), ("air_floor_0.22", "offset_free", {"offset_gain"}),
-                ("offset_free", "grad_80", {"weights"}), ("grad_80", "selected", {"fresh_flow_min_heating"})]
+                ("offset_free", "grad_80", {"weights"}), ("grad_80", "heat_floor", {"fresh_flow_min_heating"}),
+                ("heat_floor", "selected", {"baseline_proposal"})]
     for a, b, what in expected:
         assert changed(s[a], s[b]) == what, (a, b)
     assert s["plain"].fresh_flow_min == 0.0 and s["plain"].offset_gain == 0.0 and not s["plain"].bound_proposals
     assert s["selected"] == controllers.MPCConfig()  # the paper's MPC is the last step
     assert list(s) == ["plain", "bounds", "steps", "pump_floor", "weights", "air_floor_0.20", "air_floor_0.25",
-                       "air_floor_0.22", "offset_free", "grad_80", "selected"]
-    # every step before the last keeps one outside-air floor for both modes
-    assert all(s[k].fresh_flow_min_heating is None for k in list(s)[:-1])
+                       "air_floor_0.22", "offset_free", "grad_80", "heat_floor", "selected"]
+    # every step before heat_floor keeps one outside-air floor for both modes; only the last has the baseline proposal
+    assert all(s[k].fresh_flow_min_heating is None for k in list(s)[:-2])
+    assert [k for k in s if s[k].baseline_proposal] == ["selected"]
