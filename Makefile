@@ -82,11 +82,11 @@ $(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
 
 # closed-loop experiments: cached runs (.cache/runs) -> results/runs/<experiment>.csv; they
 # need the trained prediction models of notebook 07, and notebooks 09-11 read them
-RUNS := results/runs/main.csv results/runs/ablation.csv results/runs/sensitivity.csv
+RUNS := results/runs/main.csv results/runs/ablation.csv results/runs/sensitivity.csv results/runs/heldout.csv
 results/runs/%.csv: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
 	$(VENV)/bin/openev reproduce $*
 
-$(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv
+$(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv results/runs/heldout.csv
 $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
 $(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
 # notebook 08 also reads the committed results/runs/design.csv and design_check.csv, which only `make design` rewrites

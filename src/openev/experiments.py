@@ -31,9 +31,13 @@ Experiments
 ``design``       how the MPC was chosen, on development seeds 100-104 (disjoint from the
                  evaluation seeds): each step of :data:`DESIGN_STEPS` adds one design choice,
                  variant ``design:<step>``; not part of ``make reproduce`` (``make design``)
-``design_check`` the last two design steps under every +-20 % variant of ``sensitivity`` on
+``design_check`` the last three design steps under every +-20 % variant of ``sensitivity`` on
                  development seed 100 (variant ``design:<step>@<variant>``): the robustness
                  check made before the evaluation runs; also ``make design``
+``heldout``      the cell that prompted the last design step (the long mixed trip D), on
+                 seeds 200-229 that no design step saw: rule-based, the paper's MPC and the
+                 design before the last step (``design:heat_floor``, also on the evaluation
+                 seeds, where it was first run)
 """
 
 from __future__ import annotations
@@ -100,6 +104,10 @@ DESIGN_STEPS = {
 }
 DESIGN_CHECK_STEPS = ("grad_80", "heat_floor", "selected")
 DESIGN_CHECK_SEEDS = DESIGN_SEEDS[:1]
+# the last design step was prompted by an evaluation run; its cell is confirmed on fresh seeds
+HELDOUT_SCENARIO = "D"
+HELDOUT_PRIOR = "heat_floor"  # the design before the last step
+HELDOUT_SEEDS = tuple(range(200, 230))
 RUNS_DIR = paths.RESULTS / "runs"
 
 
@@ -174,7 +182,7 @@ def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
 
 
 def plan(experiment: str) -> list[Run]:
-    """Every run of an experiment (``main``, ``ablation``, ``sensitivity``, ``design``, ``design_check``)."""
+    """Every run of an experiment (``main``, ``ablation``, ``sensitivity``, ``design``, ``design_check``, ``heldout``)."""
     keys = list(scenarios.SCENARIOS)
     if experiment == "main":
         return [Run("main", s, c, m, "nominal", seed) for s in keys for seed in MAIN_SEEDS
@@ -192,7 +200,12 @@ def plan(experiment: str) -> list[Run]:
         return ([Run("design_check", s, "rule_based", "", v, seed) for v in SENSITIVITY_VARIANTS for s in keys for seed in DESIGN_CHECK_SEEDS]
                 + [Run("design_check", s, "mpc", "sciml", f"design:{step}@{v}", seed) for step in DESIGN_CHECK_STEPS
                    for v in SENSITIVITY_VARIANTS for s in keys for seed in DESIGN_CHECK_SEEDS])
-    raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation, sensitivity, design or design_check")
+    if experiment == "heldout":
+        sc, prior = HELDOUT_SCENARIO, f"design:{HELDOUT_PRIOR}"
+        return ([Run("heldout", sc, c, m, v, seed) for seed in HELDOUT_SEEDS
+                 for c, m, v in (("rule_based", "", "nominal"), ("mpc", "sciml", "nominal"), ("mpc", "sciml", prior))]
+                + [Run("heldout", sc, "mpc", "sciml", prior, seed) for seed in MAIN_SEEDS])
+    raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation, sensitivity, design, design_check or heldout")
 
 
 @lru_cache(maxsize=1)
@@ -408,7 +421,7 @@ def statistics(g: pd.DataFrame) -> pd.DataFrame:
     return st
 
 
-def reproduce(experiments=("main", "ablation", "sensitivity"), jobs: int | None = None) -> dict[str, Path]:
+def reproduce(experiments=("main", "ablation", "sensitivity", "heldout"), jobs: int | None = None) -> dict[str, Path]:
     """Run (or take from the cache) every experiment and write ``results/runs/<name>.csv``."""
     out = {}
     for e in experiments:

@@ -14,7 +14,7 @@ CLAIM9 = "shielded Sci-ML MPC beats rule-based in all 30 scenario x metric means
 CLAIM10 = "all 30 comparisons: Holm-corrected Wilcoxon p < 0.01 and rank-biserial = 1.0 (15 seeds)"
 CLAIM11 = "every gain stays positive under every +-20 % perturbation"
 CLAIM13 = "zero hard-constraint violations under the shield; sampled runs re-run exactly"
-EXPERIMENTS = ("main", "ablation", "sensitivity", "design", "design_check")
+EXPERIMENTS = ("main", "ablation", "sensitivity", "design", "design_check", "heldout")
 
 
 @pytest.fixture(scope="module")
@@ -83,6 +83,7 @@ def test_g13_sampled_runs_reproduce_exactly(gate):
     for e in EXPERIMENTS:
         plan = ex.plan(e)
         fast = [r for r in plan if r.model != "oracle" and r.scenario in ("A", "C", "E", "REAL_hot")]
+        fast = fast or [r for r in plan if r.model != "oracle"]  # heldout has only the long trip
         sample.append(fast[int(rng.integers(len(fast)))])
     sample.append(ex.Run("main", "C", "rule_based", "", "nominal", int(rng.integers(15))))
     committed_runs = {e: ex.load(e) for e in EXPERIMENTS}

@@ -14,6 +14,13 @@ def test_plans_have_the_papers_sizes():
     assert len(ex.plan("main")) == 6 * 15 * 2
     assert len(ex.plan("ablation")) == 6 * 3 * 5
     assert len(ex.plan("sensitivity")) == 6 * 2 * 2 * (len(ex.SENSITIVITY_PARAMS) + len(ex.SENSITIVITY_GUARDS))
+    held = ex.plan("heldout")
+    assert len(held) == 3 * len(ex.HELDOUT_SEEDS) + len(ex.MAIN_SEEDS) and {r.scenario for r in held} == {"D"}
+    fresh = set(ex.HELDOUT_SEEDS)
+    assert not fresh & (set(ex.MAIN_SEEDS) | set(ex.DESIGN_SEEDS) | set(ex.ABLATION_SEEDS) | set(ex.SENSITIVITY_SEEDS))
+    prior = [r for r in held if r.variant == f"design:{ex.HELDOUT_PRIOR}"]  # on the fresh and the evaluation seeds
+    assert {r.seed for r in prior} == fresh | set(ex.MAIN_SEEDS)
+    assert list(ex.DESIGN_STEPS)[-2] == ex.HELDOUT_PRIOR  # the design just before the last step
     with pytest.raises(ValueError, match="unknown experiment"):
         ex.plan("everything")
 
