@@ -104,8 +104,9 @@ report.write_values("controllers", {
 # coordinate-step proposals; the pump floor R4 also keeps; the re-chosen weights; an
 # outside-air flow floor (blower x fresh fraction), tried at the production floor's flow at
 # full blower (0.20), above it (0.25) and at the chosen 0.22; offset-free prediction (a
-# disturbance estimate on the temperatures); a heavier pack-gradient weight; and a lower
-# outside-air floor in heating mode, the paper's MPC.  Per step:
+# disturbance estimate on the temperatures); a heavier pack-gradient weight; a lower
+# outside-air floor in heating mode; and the rule-based command held over the horizon as one
+# more candidate (the baseline proposal), the paper's MPC.  Per step:
 # of the 30 scenario x metric cells, how many have a positive mean gain and how many are
 # positive on every development seed, and the worst cell.
 
@@ -150,6 +151,8 @@ report.write_values("design", {"DesignSeeds": (len(ex.DESIGN_SEEDS), "d"), "Desi
                                "MpcGradWeight": (controllers.MPCConfig().weights.grad, ".0f"),
                                "DesignGradAllSeeds": (int(by_step.loc["grad_80"].cells_all_seeds_positive), "d"),
                                "DesignGradWorstSeed": (float(by_step.loc["grad_80"].worst_seed_gain_pct), ".2f"),
+                               "DesignHeatFloorAllSeeds": (int(by_step.loc["heat_floor"].cells_all_seeds_positive), "d"),
+                               "DesignHeatFloorWorstSeed": (float(by_step.loc["heat_floor"].worst_seed_gain_pct), ".2f"),
                                "DesignAirLow": (ex.DESIGN_STEPS["air_floor_0.20"].fresh_flow_min, ".2f"),
                                "DesignAirHigh": (ex.DESIGN_STEPS["air_floor_0.25"].fresh_flow_min, ".2f"),
                                "MpcFreshMin": (controllers.MPCConfig().fresh_min, ".2f"),
@@ -159,10 +162,11 @@ sel
 
 # %% [markdown]
 # ## The robustness check before the evaluation (development seed 100)
-# The last two design steps under every +-20 % variant of the sensitivity study, on
+# The last three design steps under every +-20 % variant of the sensitivity study, on
 # development seed 100 (`results/runs/design_check.csv`): the controllers keep the nominal
 # design, the plant (or the shield's thresholds) changes.  `grad_80` failed this check in the
-# cold trip's energy, which the heating-mode air floor of `selected` was added for.
+# cold trip's energy, which the heating-mode air floor of `heat_floor` was added for; the
+# baseline proposal of `selected` must pass it too.
 
 # %%
 if not (ex.RUNS_DIR / "design_check.csv").is_file():
@@ -201,6 +205,8 @@ report.write_values("design_check", {
     "DesignCheckGradPositive": (int(by_chk.loc["grad_80"].cells_positive), "d"),
     "DesignCheckGradNegative": (int(len(low["grad_80"])), "d"),
     "DesignCheckGradWorst": (float(by_chk.loc["grad_80"].worst_gain_pct), ".2f"),
+    "DesignCheckHeatFloorPositive": (int(by_chk.loc["heat_floor"].cells_positive), "d"),
+    "DesignCheckHeatFloorWorst": (float(by_chk.loc["heat_floor"].worst_gain_pct), ".2f"),
     "DesignCheckSelectedPositive": (int(by_chk.loc["selected"].cells_positive), "d"),
     "DesignCheckSelectedWorst": (float(by_chk.loc["selected"].worst_gain_pct), ".2f"),
 })

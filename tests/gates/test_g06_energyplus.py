@@ -25,7 +25,7 @@ def test_fresh_run_reproduces_stored_outputs(gate, tmp_path):
 @pytest.mark.xfail(strict=True, reason="the two-node cabin has no sky long-wave or opaque-shell solar path; "
                    "EnergyPlus cools the parked cabin up to 2.9 K below ambient at night; even with all seven thermal "
                           "parameters free, a sky loss and EnergyPlus's transmitted solar as input the structure "
-                          "reaches only 0.70 K / 1.02 K (see notebook 06, tab07_energyplus)")
+                          "reaches only 0.70 K / 1.01 K (see notebook 06, tab07_energyplus)")
 def test_reidentified_two_node_matches_energyplus(gate):
     r = ep.compare()
     v, lo, hi = r["reid"]["values"], r["reid"]["lower"], r["reid"]["upper"]

@@ -42,8 +42,6 @@ def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="measured 29/30 unanimous (all 30 p_Holm = 0.0018): on seed 10 of D the "
-                   "MPC uses 3.9 % more energy than the rule-based controller (results/tables/tab10_main_gains)")
 def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert set(stats.n) == {len(ex.MAIN_SEEDS)}
     good = (stats.p_holm < 0.01) & (stats.rbc == 1.0)
