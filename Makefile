@@ -83,8 +83,13 @@ $(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
 # closed-loop experiments: cached runs (.cache/runs) -> results/runs/<experiment>.csv; they
 # need the trained prediction models of notebook 07, and notebooks 09-11 read them
 RUNS := results/runs/main.csv results/runs/ablation.csv results/runs/sensitivity.csv results/runs/heldout.csv
-results/runs/%.csv: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
+# (a stamp per experiment records that its CSV is up to date: openev leaves an unchanged CSV's
+# mtime alone, so notebooks 09-11 do not rerun, and the stamp keeps make from asking again)
+$(NB_STAMPS)/runs_%.done: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
 	$(VENV)/bin/openev reproduce $*
+	@touch $@
+results/runs/%.csv: $(NB_STAMPS)/runs_%.done ;
+.SECONDARY: $(patsubst results/runs/%.csv,$(NB_STAMPS)/runs_%.done,$(RUNS))  # stamps, not intermediates
 
 $(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv results/runs/heldout.csv
 $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
