@@ -15,7 +15,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: help setup lock data test unit gates energyplus bench reproduce notebooks experiments design fmu paper clean
+.PHONY: help setup lock data test unit integration lint gates energyplus bench reproduce notebooks experiments design fmu paper clean
 
 help:  ## list the targets
 	@grep -E '^[a-zA-Z_%./-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -44,25 +44,32 @@ lock:  ## regenerate environment.lock from the ranges in pyproject.toml (uv pip 
 data: $(STAMP)  ## fetch registry inputs into data/raw, verify every input against data/MANIFEST.csv
 	$(VENV)/bin/openev data
 
-unit: $(STAMP) data  ## unit tests only (tests/unit)
+unit: $(STAMP) data $(FMU)  ## unit tests only (tests/unit: one module or function at a time)
 	$(PY) -m pytest tests/unit -q
+
+integration: $(STAMP) data $(FMU)  ## integration tests only (tests/integration: episodes, the FMU, the run engine)
+	$(PY) -m pytest tests/integration -q
+
+lint: $(STAMP)  ## ruff check (configuration in pyproject.toml)
+	$(VENV)/bin/ruff check .
 
 # ---------------------------------------------------------------- the FMU plant (build product)
 FMU := build/fmu/openev_plant.fmu
-$(FMU): fmu/src/model.c $(wildcard fmu/include/*.h) src/openev/fmu.py src/openev/params.py src/openev/plant.py \
-        src/openev/reference_cabin.py src/openev/reference_battery.py | $(STAMP)
+$(FMU): fmu/src/model.c $(wildcard fmu/include/*.h) $(wildcard src/openev/fmu/*.py) src/openev/params.py \
+        src/openev/units.py src/openev/vocabulary.py src/openev/validation/cabin_reference.py | $(STAMP)
 	$(PY) -m openev.fmu build
 
 fmu: $(FMU)  ## build the FMI 2.0 co-simulation FMU from fmu/src with gcc (same bytes every build) and validate it
 
-test: $(STAMP) data $(FMU)  ## unit tests and the gate tests (what CI runs)
+test: $(STAMP) data $(FMU)  ## lint, unit, integration and gate tests (what CI runs)
+	$(VENV)/bin/ruff check .
 	$(PY) -m pytest tests -q
 
 gates: $(STAMP) data $(FMU)  ## run the 13 gates, one line each, and write results/gates.csv
 	$(PY) -m pytest tests/gates -q -m gate
 
 energyplus: $(STAMP) data  ## re-run EnergyPlus 25.2.0 on data/energyplus/cabin.idf, refresh data/energyplus/outputs.csv
-	$(PY) -m openev.energyplus
+	$(PY) -m openev.validation.energyplus
 
 bench: $(STAMP) data  ## benchmarks of the hot paths (plant step, ...), written to results/bench.csv
 	$(PY) -m openev.bench

@@ -21,7 +21,7 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from openev import episode, report, scenarios
+from openev import control, episode, report, scenarios
 from openev.units import k_to_c
 
 SEEDS = range(15)
@@ -73,7 +73,7 @@ report.save_figure(fig, "fig01_scenarios")
 sc = scenarios.get("E")
 frames = {}
 for s_batt in (0.2, 0.8):
-    frames[s_batt], _ = episode.run_episode(sc, episode.ConstantController([1.0, 1.0, 1.0, 0.1, s_batt]), seed=0)
+    frames[s_batt], _ = episode.run_episode(sc, control.ConstantController([1.0, 1.0, 1.0, 0.1, s_batt]), seed=0)
 
 fig, axes = plt.subplots(1, 4, figsize=(15, 3.4))
 for s_batt, fr in frames.items():

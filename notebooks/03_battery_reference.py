@@ -10,7 +10,7 @@
 
 # %% [markdown]
 # # 03 — Two-state battery vs a converged N-layer reference
-# Each scenario's battery load (the plant under `reference_battery.VALIDATION_U`, seed 0)
+# Each scenario's battery load (the plant under `experiments.cases.BATTERY_U`, seed 0)
 # drives the plant's two-state battery and the N-layer conduction reference. The
 # reference's mesh and time step are refined until T_batt and the core temperature change
 # by less than 0.01 °C; the two-state model is then scored against the finest mesh.
@@ -24,13 +24,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import reference_battery as rb
 from openev import report, scenarios
+from openev.experiments import cases
 from openev.params import PlantParams
 from openev.units import k_to_c
+from openev.validation import battery_reference as rb
 
 P = PlantParams()
-loads = {k: rb.scenario_load(sc, 0, P) for k, sc in scenarios.SCENARIOS.items()}
+loads = {k: cases.battery_load(sc, 0, P) for k, sc in scenarios.SCENARIOS.items()}
 
 # %%
 conv = pd.DataFrame([dict(scenario=k, **r) for k, (inp, t0) in loads.items() for r in rb.convergence(inp, t0, P)])

@@ -25,10 +25,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import reference_cabin as rc
 from openev import report
 from openev.params import PlantParams
 from openev.units import k_to_c
+from openev.validation import cabin_reference as rc
 
 P = PlantParams()
 cases = rc.cases(P)

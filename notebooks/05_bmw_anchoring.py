@@ -23,8 +23,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import bmw, report
+from openev import report
 from openev.units import k_to_c
+from openev.validation import bmw
 
 B = bmw.load_batch()
 grouped, seasons = bmw.grouped_splits(B.trips), bmw.season_splits(B.trips)

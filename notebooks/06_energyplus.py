@@ -23,9 +23,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import energyplus as ep
 from openev import report
 from openev.params import PlantParams
+from openev.validation import energyplus as ep
 
 P = PlantParams()
 df = ep.load_outputs()

@@ -17,20 +17,21 @@
 # `MANIFEST.json`).
 #
 # Outputs: `results/tables/tab08_surrogates.{csv,tex}`, `results/tables/tab08b_koopman_search.{csv,tex}`,
-# `results/figures/fig07_surrogates.{pdf,png}`, `results/values/surrogates.tex`, `results/models/*`.
+# `results/figures/fig07_surrogates.{pdf,png}`, `results/values/models.tex`, `results/models/*`.
 
 # %%
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import plant, report, surrogate_train as st, surrogates
+from openev import models, plant, report
+from openev.models import training as st
 from openev.params import PlantParams
 from openev.units import k_to_c
 
 P = PlantParams()
 run = st.train_all(params=P)
-models = st.load_all(P)  # reload from disk: what the MPC and the gate use
+predictors = models.load_all(P)  # reload from disk: what the MPC and the gate use
 sets = run["sets"]
 pd.Series(run["timing"]).round(1)
 
@@ -48,7 +49,7 @@ search
 # ## 40-step rollouts in and out of distribution
 
 # %%
-ev = st.evaluate(models, sets, P)
+ev = st.evaluate(predictors, sets, P)
 cols = ["split", "model", "rmse_soc", "rmse_t_batt_K", "rmse_t_cab_K", "rmse_co2_ppm", "overall",
         "soc_vs_law_rel", "co2_vs_law_rel", "co2_below_ambient", "soc_wrong_sign"]
 disp = ev[cols[:7]].copy()
@@ -72,8 +73,8 @@ fig, axes = plt.subplots(1, 4, figsize=(16, 3.4))
 truth = plant.observe(xt[j], P)
 styles = {"nominal": ("C7", "--"), "blackbox": ("C1", "-"), "koopman": ("C2", "-"), "sciml": ("C0", "-"),
           "oracle": ("k", ":")}
-for name, m in models.items():
-    y = plant.observe(surrogates.rollout(m, x0[j:j + 1], u[j:j + 1], d[j:j + 1])[0], P)
+for name, m in predictors.items():
+    y = plant.observe(models.rollout(m, x0[j:j + 1], u[j:j + 1], d[j:j + 1])[0], P)
     c, ls = styles[name]
     for k, ax in enumerate(axes):
         yk = k_to_c(y[:, k]) if k in (1, 2) else y[:, k]
@@ -111,7 +112,7 @@ report.write_values("surrogates", {
     "SurOodTcabRatioBlackbox": (ratio("blackbox", "rmse_t_cab_K"), ".1f"),
     "SurOodTbattRatioKoopman": (ratio("koopman", "rmse_t_batt_K"), ".1f"),
     "SurOodTcabRatioKoopman": (ratio("koopman", "rmse_t_cab_K"), ".1f"),
-    "SurKoopmanBest": models["koopman"].label,
-    "SurCopCool": (models["sciml"].nominal.cop_coeffs[0], ".2f"),
-    "SurCopCoolSlope": (models["sciml"].nominal.cop_coeffs[1], ".3f"),
+    "SurKoopmanBest": predictors["koopman"].label,
+    "SurCopCool": (predictors["sciml"].nominal.cop_coeffs[0], ".2f"),
+    "SurCopCoolSlope": (predictors["sciml"].nominal.cop_coeffs[1], ".3f"),
 })

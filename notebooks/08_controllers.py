@@ -25,22 +25,22 @@
 
 # %%
 import matplotlib.pyplot as plt
-import numpy as np
 import pandas as pd
 
-from openev import controllers, episode, experiments as ex, metrics, report, scenarios, surrogate_train as st
+from openev import control, episode, metrics, models, report, scenarios
+from openev import experiments as ex
 from openev.params import PlantParams
 from openev.units import k_to_c
 
 P = PlantParams()
 SC, SEED = scenarios.get("E"), 0
-models = st.load_all(P)
-cfg = controllers.MPCConfig()
-runs = {"rule-based": controllers.RuleBased(), "Sci-ML MPC": controllers.CEMMPC(models["sciml"], cfg)}
+predictors = models.load_all(P)
+cfg = control.MPCConfig()
+runs = {"rule-based": control.RuleBased(), "Sci-ML MPC": control.CEMMPC(predictors["sciml"], cfg)}
 frames, kpis = {}, {}
 for label, ctrl in runs.items():
     frames[label], kpis[label] = episode.run_episode(SC, ctrl, SEED, params=P,
-                                                     forecaster=controllers.Forecaster(horizon=cfg.horizon))
+                                                     forecaster=control.Forecaster(horizon=cfg.horizon))
 tab = pd.DataFrame(kpis).T
 tab.loc["gain [%]"] = [metrics.gain_pct(tab.iloc[0][c], tab.iloc[1][c]) for c in tab.columns]
 tab = tab.reset_index(names="controller")
@@ -123,7 +123,8 @@ for step in ex.DESIGN_STEPS:
     w = cell.loc[cell["mean"].idxmin()]
     rows.append({"step": step, "cells_mean_positive": int((cell["mean"] > 0).sum()),
                  "cells_all_seeds_positive": int((cell["min"] > 0).sum()), "cells": len(cell),
-                 "worst_mean_gain_pct": float(w["mean"]), "worst_cell": f"{report.latex_escape(w.scenario)}/{metrics.LABELS[w.metric]}",
+                 "worst_mean_gain_pct": float(w["mean"]),
+                 "worst_cell": f"{report.latex_escape(w.scenario)}/{metrics.LABELS[w.metric]}",
                  "worst_seed_gain_pct": float(cell["min"].min())})
 sel = pd.DataFrame(rows)
 report.save_table(sel, "tab10c_mpc_design", formats={"worst_mean_gain_pct": ".1f", "worst_seed_gain_pct": ".1f"},
@@ -144,20 +145,20 @@ report.write_values("design", {"DesignSeeds": (len(ex.DESIGN_SEEDS), "d"), "Desi
                                "DesignSelectedWorstSeed": (float(sel.iloc[-1].worst_seed_gain_pct), ".2f"),
                                "DesignFloorAllSeeds": (int(by_step.loc["air_floor_0.22"].cells_all_seeds_positive), "d"),
                                "DesignFloorWorstSeed": (float(by_step.loc["air_floor_0.22"].worst_seed_gain_pct), ".2f"),
-                               "MpcOffsetGain": (controllers.MPCConfig().offset_gain, ".1f"),
+                               "MpcOffsetGain": (control.MPCConfig().offset_gain, ".1f"),
                                "DesignOffsetAllSeeds": (int(by_step.loc["offset_free"].cells_all_seeds_positive), "d"),
                                "DesignOffsetWorstSeed": (float(by_step.loc["offset_free"].worst_seed_gain_pct), ".2f"),
                                "DesignGradWeightBefore": (ex.DESIGN_STEPS["offset_free"].weights.grad, ".0f"),
-                               "MpcGradWeight": (controllers.MPCConfig().weights.grad, ".0f"),
+                               "MpcGradWeight": (control.MPCConfig().weights.grad, ".0f"),
                                "DesignGradAllSeeds": (int(by_step.loc["grad_80"].cells_all_seeds_positive), "d"),
                                "DesignGradWorstSeed": (float(by_step.loc["grad_80"].worst_seed_gain_pct), ".2f"),
                                "DesignHeatFloorAllSeeds": (int(by_step.loc["heat_floor"].cells_all_seeds_positive), "d"),
                                "DesignHeatFloorWorstSeed": (float(by_step.loc["heat_floor"].worst_seed_gain_pct), ".2f"),
                                "DesignAirLow": (ex.DESIGN_STEPS["air_floor_0.20"].fresh_flow_min, ".2f"),
                                "DesignAirHigh": (ex.DESIGN_STEPS["air_floor_0.25"].fresh_flow_min, ".2f"),
-                               "MpcFreshMin": (controllers.MPCConfig().fresh_min, ".2f"),
-                               "MpcFreshFlowMin": (controllers.MPCConfig().fresh_flow_min, ".2f"),
-                               "MpcFreshFlowMinHeating": (controllers.MPCConfig().fresh_flow_min_heating, ".2f")})
+                               "MpcFreshMin": (control.MPCConfig().fresh_min, ".2f"),
+                               "MpcFreshFlowMin": (control.MPCConfig().fresh_flow_min, ".2f"),
+                               "MpcFreshFlowMinHeating": (control.MPCConfig().fresh_flow_min_heating, ".2f")})
 sel
 
 # %% [markdown]

@@ -25,7 +25,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import controllers, episode, experiments as ex, metrics, report, scenarios
+from openev import control, episode, metrics, report, scenarios
+from openev import experiments as ex
 from openev.params import PlantParams
 
 runs = ex.load("main")
@@ -130,12 +131,12 @@ close = {}
 for name, variant, committed in (("heat_floor", PRIOR, held), ("selected", "nominal", runs)):
     r = ex.Run("main", SCEN, "mpc", "sciml", variant, sd_loss)
     (frame, k), = episode.run_episodes(scenarios.get(SCEN), [ex.make_controller(r)], [sd_loss],
-                                       forecasters=[controllers.Forecaster(horizon=controllers.MPCConfig().horizon)])
+                                       forecasters=[control.Forecaster(horizon=control.MPCConfig().horizon)])
     row = committed[(committed.scenario == SCEN) & (committed.controller == "mpc") & (committed.variant == variant)
                     & (committed.seed == sd_loss)]
     assert len(row) == 1 and abs(k[METRIC] / float(row[METRIC].iloc[0]) - 1.0) < 1e-9, name
     close[name] = frame
-rb_frame, rb_k = episode.run_episode(scenarios.get(SCEN), controllers.RuleBased(), sd_loss)
+rb_frame, rb_k = episode.run_episode(scenarios.get(SCEN), control.RuleBased(), sd_loss)
 assert abs(rb_k[METRIC] / float(rb_eval[rb_eval.seed == sd_loss][METRIC].iloc[0]) - 1.0) < 1e-9
 ho
 
@@ -170,7 +171,8 @@ for f, name, ls in ((close["heat_floor"], "heat_floor", "--"), (close["selected"
 for ax in axes:
     ax.axvspan(P.guards.pulldown_s / 60.0, 0.5 * t.max(), color="0.9", zorder=0)
 axes[0].legend(fontsize=7)
-fig.suptitle(f"Scenario {SCEN}, seed {sd_loss}: the MPC without the baseline proposal (heat_floor), with it, and the rule-based controller "
+fig.suptitle(f"Scenario {SCEN}, seed {sd_loss}: the MPC without the baseline proposal (heat_floor), "
+             "with it, and the rule-based controller "
              "(1-min means; shaded: pull-down end to mid-trip)", fontsize=10)
 fig.tight_layout()
 report.save_figure(fig, "fig09b_baseline_proposal")

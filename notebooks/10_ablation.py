@@ -22,7 +22,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import experiments as ex, metrics, report
+from openev import experiments as ex
+from openev import metrics, report
 
 abl, main = ex.load("ablation"), ex.load("main")
 rb = main[(main.controller == "rule_based") & main.seed.isin(ex.ABLATION_SEEDS)]

@@ -21,10 +21,9 @@
 
 # %%
 import matplotlib.pyplot as plt
-import numpy as np
-import pandas as pd
 
-from openev import experiments as ex, metrics, report
+from openev import experiments as ex
+from openev import metrics, report
 
 sens = ex.load("sensitivity")
 g = ex.gains(sens, by=("variant", "scenario"))
@@ -59,7 +58,7 @@ report.save_figure(fig, "fig11_sensitivity")
 
 # %%
 worst = g.groupby(["variant", "metric"]).gain_pct.mean()
-cells = g.groupby(["variant", "scenario", "metric"]).gain_pct.mean()  # what gate G11 counts
+cells = ex.sensitivity_cells(sens)  # what gate G11 counts
 neg = cells[cells <= 0].reset_index()
 n_neg = neg.metric.value_counts()  # the exceptions by metric
 report.write_values("sensitivity", {"SensVariants": (g.variant.nunique(), "d"),

@@ -24,26 +24,28 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import controllers, episode, experiments as ex, fmu, metrics, report, scenarios, surrogate_train as st
+from openev import control, episode, fmu, metrics, models, report, scenarios
+from openev import experiments as ex
+from openev.experiments import cases
 from openev.params import PlantParams
 
 P = PlantParams()
 problems = fmu.validate()
 assert not problems, problems
-xc = fmu.cross_check(P)
+xc = cases.fmu_cross_check(P)
 report.save_table(xc, "tab02b_fmu_crosscheck", formats={"rmse": ".3g", "max_abs": ".3g"})
 xc
 
 # %%
-models = st.load_all(P)
+predictors = models.load_all(P)
 rows = []
 for key in scenarios.SCENARIOS:
     sc = scenarios.get(key)
-    for name, make in (("rule_based", controllers.RuleBased), ("mpc", lambda: controllers.CEMMPC(models["sciml"]))):
+    for name, make in (("rule_based", control.RuleBased), ("mpc", lambda: control.CEMMPC(predictors["sciml"]))):
         plant_fmu = fmu.FMUPlant(P)
         try:
             _, k = episode.run_episode(sc, make(), 0, plant_model=plant_fmu, params=P,
-                                       forecaster=controllers.Forecaster())
+                                       forecaster=control.Forecaster())
         finally:
             plant_fmu.close()
         rows.append({"scenario": key, "controller": name, **k})

@@ -14,8 +14,11 @@ import time
 import numpy as np
 import pandas as pd
 
-from . import comfort, paths, plant
+from . import models, paths, plant
+from .models import training
 from .params import PlantParams
+from .physics import comfort
+from .vocabulary import CONTROL_DT_S, N_U
 
 
 def _time(fn, min_time_s: float = 0.5, min_reps: int = 5) -> float:
@@ -59,10 +62,8 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
 
 def _load_models(p: PlantParams, what: str) -> dict:
     """The committed prediction models, or ``{}`` (with a message) when they are not trained yet."""
-    from . import surrogate_train
-
     try:
-        return surrogate_train.load_all(p)
+        return models.load_all(p)
     except FileNotFoundError as e:
         print(f"skipping {what}: {e}")
         return {}
@@ -70,17 +71,15 @@ def _load_models(p: PlantParams, what: str) -> dict:
 
 def prediction_throughput(batches=(64, 1024), min_time_s: float = 0.5) -> list[dict]:
     """One-control-step predictions per second of each prediction model (committed weights)."""
-    from . import surrogate_train
-
     p = PlantParams()
-    models = _load_models(p, "prediction models")
-    if not models:
+    loaded = _load_models(p, "prediction models")
+    if not loaded:
         return []
     rows = []
     for b in batches:
-        ds = surrogate_train.generate("id", b, 1, seed=0, params=p)
+        ds = training.generate("id", b, 1, seed=0, params=p)
         x, u, d, _ = ds.pairs()
-        for name, m in models.items():
+        for name, m in loaded.items():
             s = _time(lambda: m.predict(x, u, d), min_time_s)
             rows.append({"benchmark": f"predict {name}", "batch": b, "seconds_per_call": s,
                          "state_steps_per_s": b / s})
@@ -89,18 +88,16 @@ def prediction_throughput(batches=(64, 1024), min_time_s: float = 0.5) -> list[d
 
 def rollout_cost(batch: int = 64, horizon: int = 30, min_time_s: float = 0.5) -> list[dict]:
     """The MPC's inner loop: one horizon rollout of ``batch`` plans per model, as the MPC calls
-    it (:func:`openev.surrogates.rollout`, fused where the model has its own ``rollout``) and
+    it (:func:`openev.models.rollout`, fused where the model has its own ``rollout``) and
     stepping ``predict`` one step at a time, for comparison."""
-    from . import surrogate_train, surrogates
-
     p = PlantParams()
-    models = _load_models(p, "rollouts")
-    if not models:
+    loaded = _load_models(p, "rollouts")
+    if not loaded:
         return []
-    ds = surrogate_train.generate("id", batch, 1, seed=0, params=p)
+    ds = training.generate("id", batch, 1, seed=0, params=p)
     x0, _, d0, _ = ds.pairs()
     rng = np.random.default_rng(0)
-    u_seq = rng.uniform(0.0, 1.0, (batch, horizon, plant.N_U))
+    u_seq = rng.uniform(0.0, 1.0, (batch, horizon, N_U))
     d_seq = np.repeat(d0[:, None], horizon, axis=1)
 
     def stepwise(m):
@@ -110,8 +107,8 @@ def rollout_cost(batch: int = 64, horizon: int = 30, min_time_s: float = 0.5) ->
         return x
 
     rows = []
-    for name, m in models.items():
-        variants = [("as the MPC calls it", lambda m=m: surrogates.rollout(m, x0, u_seq, d_seq))]
+    for name, m in loaded.items():
+        variants = [("as the MPC calls it", lambda m=m: models.rollout(m, x0, u_seq, d_seq))]
         if hasattr(m, "rollout"):
             variants.append(("stepping predict", lambda m=m: stepwise(m)))
         for how, fn in variants:
@@ -147,21 +144,21 @@ def mpc_decision_times(scenario_key: str = "E", cycles=("us06",), names=None) ->
     """
     import dataclasses
 
-    from . import controllers, episode, scenarios
+    from . import control, episode, scenarios
 
-    models = _load_models(PlantParams(), "MPC timing")
-    if not models:
+    loaded = _load_models(PlantParams(), "MPC timing")
+    if not loaded:
         return []
     sc = dataclasses.replace(scenarios.get(scenario_key), cycles=tuple(cycles))
-    cfg = controllers.MPCConfig()
+    cfg = control.MPCConfig()
     rows = []
-    for name in names or list(models):
-        ctrl = _Timed(controllers.CEMMPC(models[name], cfg))
-        episode.run_episode(sc, ctrl, 0, forecaster=controllers.Forecaster(horizon=cfg.horizon))
+    for name in names or list(loaded):
+        ctrl = _Timed(control.CEMMPC(loaded[name], cfg))
+        episode.run_episode(sc, ctrl, 0, forecaster=control.Forecaster(horizon=cfg.horizon))
         t = np.array(ctrl.times[1:])  # the first decision runs more iterations (cold start)
         rows.append({"benchmark": f"MPC decision {name}", "batch": cfg.samples,
                      "seconds_per_call": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
-                     "time_ratio": float(np.median(t)) / episode.CONTROL_DT_S,
+                     "time_ratio": float(np.median(t)) / CONTROL_DT_S,
                      "config": f"H={cfg.horizon} N={cfg.samples} elites={cfg.elites} iters={cfg.iterations}"})
     return rows
 
@@ -174,45 +171,45 @@ def mpc_lockstep_times(n_members: int = 15, scenario_key: str = "E", cycles=("us
     """
     import dataclasses
 
-    from . import controllers, episode, scenarios
+    from . import control, episode, scenarios
 
-    models = _load_models(PlantParams(), "MPC timing")
-    if not models:
+    loaded = _load_models(PlantParams(), "MPC timing")
+    if not loaded:
         return []
-    model = models["sciml"]
+    model = loaded["sciml"]
     times = []
 
-    class _Timed(controllers.CEMMPC):
+    class _Timed(control.CEMMPC):
         @staticmethod
         def act_batch(mpcs, observations, forecasts):
             t0 = time.perf_counter()
-            out = controllers.CEMMPC.act_batch(mpcs, observations, forecasts)
+            out = control.CEMMPC.act_batch(mpcs, observations, forecasts)
             times.append(time.perf_counter() - t0)
             return out
 
     sc = dataclasses.replace(scenarios.get(scenario_key), cycles=tuple(cycles))
-    cfg = controllers.MPCConfig()
+    cfg = control.MPCConfig()
     seeds = list(range(n_members))
     episode.run_episodes(sc, [_Timed(model, cfg) for _ in seeds], seeds,
-                         forecasters=[controllers.Forecaster(horizon=cfg.horizon) for _ in seeds])
+                         forecasters=[control.Forecaster(horizon=cfg.horizon) for _ in seeds])
     t = np.array(times[1:]) / n_members
     return [{"benchmark": f"MPC decision sciml, {n_members} in lock-step (per member)", "batch": cfg.samples * n_members,
              "seconds_per_call": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
-             "time_ratio": float(np.median(t)) / episode.CONTROL_DT_S,
+             "time_ratio": float(np.median(t)) / CONTROL_DT_S,
              "config": f"H={cfg.horizon} N={cfg.samples} elites={cfg.elites} iters={cfg.iterations}"}]
 
 
 def fmu_step_cost(n_steps: int = 2000) -> list[dict]:
     """Wall time per 1 s plant step through :class:`openev.fmu.FMUPlant` and the Python plant."""
-    from . import fmu
-    from .episode import PythonPlant
+    from .fmu.plant import FMUPlant
+    from .plant import PythonPlant
 
     x0 = np.array([0.8, 303.0, 303.0, 318.0, 325.0, 800.0])
     u = np.array([0.8, 0.7, 0.5, 0.3, 0.3])
     d = np.tile([10e3, 308.15, 800.0, 2.0], (n_steps, 1))
     rows = []
     try:
-        plants = [("FMU plant step (FMPy)", fmu.FMUPlant(PlantParams())), ("Python plant step (episode)", PythonPlant())]
+        plants = [("FMU plant step (FMPy)", FMUPlant(PlantParams())), ("Python plant step (episode)", PythonPlant())]
     except FileNotFoundError as e:
         print(f"skipping the FMU: {e}")
         plants = [("Python plant step (episode)", PythonPlant())]

@@ -73,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controller", default="mpc", choices=["mpc", "rule_based"])
     p.add_argument("--model", default="sciml", help="prediction model of the MPC")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--variant", default="nominal", help="'nominal', '<subsystem.field>*<factor>', 'design:<step>' or 'design:<step>@<subsystem.field>*<factor>'")
+    p.add_argument("--variant", default="nominal",
+                   help="'nominal', '<subsystem.field>*<factor>', 'design:<step>' or 'design:<step>@<subsystem.field>*<factor>'")
     p.add_argument("--trajectory-dir", default=None, help="also write the 1 s frame here (csv.gz)")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("reproduce", help="run (or take from the cache) the paper's closed-loop experiments")

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import tempfile
 import zipfile
 from functools import lru_cache
 from pathlib import Path
@@ -26,7 +25,6 @@ CYCLES = ("udds", "us06", "hwfet", "sc03")
 # (see its README); the loader trims the padding back to the published length.
 _SCHEDULE_LENGTH_S = {"sc03": 596.0}
 FASTSIM_REQUIREMENT = "fastsim==2.1.5"
-FASTSIM_CYCLE_DIR = "fastsim/resources/cycles/"
 
 
 def fetch_registry_inputs(verbose: bool = True) -> list[str]:
@@ -229,7 +227,6 @@ def weather_window(site: str, month: int, day: int, start_hour: float, duration_
 
 
 # --------------------------------------------------------------------------- BMW i3 trips
-BMW_DOI = "10.21227/6jr9-5235"
 BMW_SEASONS = {"A": "summer", "B": "winter"}
 # original column -> (our name, scale, offset): value_SI = raw * scale + offset
 _BMW_COLUMNS = {

@@ -6,107 +6,23 @@ The loop is BOPTEST-like and narrow::
     every control step:  u = controller.act(observation, forecast)
                          trajectory = plant.advance(u, disturbances of the next 10 s)
 
-:func:`run_episode` accepts any object with ``reset``/``advance`` (the Python plant here, the
-FMU plant in :mod:`openev.fmu`) and any :class:`Controller`.  It returns the tidy 1 s frame
+:func:`run_episode` accepts any object with ``reset``/``advance`` (:class:`openev.plant.PythonPlant`,
+:class:`openev.fmu.FMUPlant`) and any :class:`openev.vocabulary.Controller`.  :class:`EpisodeLoop`
+is one episode's state between control instants; :func:`run_episodes` and the Gymnasium
+environment (:mod:`openev.env`) both drive it.  It returns the tidy 1 s frame
 and the KPIs of :mod:`openev.metrics`, which are pure functions of the frame.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
-
 import numpy as np
 import pandas as pd
 
-from . import battery, comfort, metrics, plant
+from . import metrics, plant
 from .params import PlantParams
+from .physics import battery, comfort
 from .scenarios import Scenario
-
-CONTROL_DT_S = 10.0  # the control step shared by every controller, surrogate and the MPC
-
-FLOW_COLUMNS = ("p_comp_W", "p_blow_W", "p_pump_W", "p_hvac_W", "p_unmet_W", "i_A", "q_gen_W",
-                "q_cab_hvac_W", "q_batt_hvac_W", "cop")
-
-
-@dataclass(frozen=True)
-class Observation:
-    """What a controller sees at a control instant.
-
-    ``x`` is the full plant state (a state estimate in a vehicle: pack core and surface,
-    cabin air and interior, CO2 sensor); ``y`` the observed ``[soc, t_batt_K, t_cab_K,
-    co2_ppm]``; ``d`` the disturbances measured now ``[p_trac_W, t_amb_K, i_sol_W_m2, n_occ]``.
-    """
-
-    time_s: float
-    x: np.ndarray
-    y: np.ndarray
-    d: np.ndarray
-    u_prev: np.ndarray
-    scenario: Scenario
-    params: PlantParams
-
-
-@runtime_checkable
-class Controller(Protocol):
-    """Anything with ``act(observation, forecast) -> u`` (5 commands in [0, 1]).
-
-    ``reset(scenario, seed)`` is optional; ``forecast`` is the disturbance preview of the
-    episode's forecaster (``None`` when the episode runs without one).
-    """
-
-    def act(self, observation: Observation, forecast) -> np.ndarray: ...
-
-
-class ConstantController:
-    """Holds one command vector (open loop)."""
-
-    name = "constant"
-
-    def __init__(self, u):
-        self.u = np.asarray(u, dtype=float)
-
-    def act(self, observation: Observation, forecast) -> np.ndarray:
-        return self.u
-
-
-class PythonPlant:
-    """The Python plant with the stateful ``reset``/``advance`` interface of an episode."""
-
-    name = "python"
-
-    def __init__(self, params: PlantParams | None = None):
-        self.params = params or PlantParams()
-        self.x: np.ndarray | None = None
-
-    def reset(self, x0) -> np.ndarray:
-        self.x = np.asarray(x0, dtype=float).reshape(1, plant.N_X).copy()
-        plant.validate(self.x, np.zeros((1, plant.N_U)), np.array([[0.0, 293.15, 0.0, 1.0]]))
-        return self.x[0].copy()
-
-    def advance(self, u, d_block) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """Hold ``u`` over the rows of ``d_block`` (one per 1 s step).
-
-        Returns the states *after* each step ``[n, 6]`` and the flows *during* each step.
-        """
-        if self.x is None:
-            raise RuntimeError("call reset(x0) before advance()")
-        u = np.asarray(u, dtype=float).reshape(1, plant.N_U)
-        d_block = np.asarray(d_block, dtype=float).reshape(-1, plant.N_D)
-        plant.validate(self.x, u, d_block[:1])
-        n = len(d_block)
-        xs = np.empty((n, plant.N_X))
-        rec = {k: np.empty(n) for k in FLOW_COLUMNS}
-        x = self.x
-        for k in range(n):
-            x, f = plant.step(x, u, d_block[k:k + 1], self.params, check=False, with_flows=True)
-            xs[k] = x[0]
-            for c in FLOW_COLUMNS:
-                rec[c][k] = f[c][0]
-        if not np.isfinite(xs).all():
-            raise FloatingPointError("plant state became non-finite")
-        self.x = x
-        return xs, rec
+from .vocabulary import CONTROL_DT_S, DISTURBANCES, FLOW_COLUMNS, INPUTS, N_U, N_X, STATES, Observation
 
 
 def run_episode(scenario: Scenario, controller, seed: int, *, plant_model=None,
@@ -145,7 +61,7 @@ def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, p
         if v is not None and len(v) != n:
             raise ValueError(f"{name} has {len(v)} entries for {n} episodes")
     pick = lambda v, i: None if v is None else v[i]  # noqa: E731
-    loops = [_Loop(scenario, controllers[i], seeds[i], pick(plant_models, i), pick(params, i), pick(forecasters, i),
+    loops = [EpisodeLoop(scenario, controllers[i], seeds[i], pick(plant_models, i), pick(params, i), pick(forecasters, i),
                    pick(controller_params, i)) for i in range(n)]
     if len({lp.n_steps for lp in loops}) != 1:
         raise ValueError("run_episodes: the members' disturbances differ in length; run them apart")
@@ -164,27 +80,27 @@ def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, p
     return [lp.finish() for lp in loops]
 
 
-class _Loop:
+class EpisodeLoop:
     """One episode's plant, forecaster and records between control instants."""
 
     def __init__(self, scenario, controller, seed, plant_model, params, forecaster, controller_params):
         self.scenario, self.controller, self.forecaster = scenario, controller, forecaster
         self.params = params = params or PlantParams()
         self.controller_params = controller_params or params
-        self.plant_model = plant_model or PythonPlant(params)
+        self.plant_model = plant_model or plant.PythonPlant(params)
         self.dist = scenario.disturbances(seed, params.vehicle)
-        self.d_all = self.dist[list(plant.DISTURBANCES)].to_numpy()
+        self.d_all = self.dist[list(DISTURBANCES)].to_numpy()
         self.n_steps = n_steps = len(self.dist) - 1  # steps between the samples
         self.x = self.plant_model.reset(scenario.initial_state(seed))
         if hasattr(controller, "reset"):
             controller.reset(scenario, seed)
         if forecaster is not None:
             forecaster.reset(scenario, seed, self.dist)
-        self.xs = np.empty((n_steps + 1, plant.N_X))
-        self.us = np.empty((n_steps + 1, plant.N_U))
+        self.xs = np.empty((n_steps + 1, N_X))
+        self.us = np.empty((n_steps + 1, N_U))
         self.rec = {c: np.empty(n_steps + 1) for c in FLOW_COLUMNS}
         self.xs[0] = self.x
-        self.u_prev = np.zeros(plant.N_U)
+        self.u_prev = np.zeros(N_U)
         self.info: dict[str, np.ndarray] = {}
 
     def observe(self, k0: int):
@@ -195,7 +111,7 @@ class _Loop:
 
     def advance(self, k0: int, k1: int, u) -> None:
         ctrl = self.controller
-        u = np.asarray(u, dtype=float).reshape(plant.N_U)
+        u = np.asarray(u, dtype=float).reshape(N_U)
         if not np.isfinite(u).all() or (u < 0).any() or (u > 1).any():
             raise ValueError(f"controller {getattr(ctrl, 'name', ctrl)!r} returned "
                              f"{u} at t = {k0} s: commands must be finite and in [0, 1]")
@@ -224,14 +140,14 @@ class _Loop:
 def episode_frame(dist: pd.DataFrame, xs, us, rec, scenario: Scenario, params: PlantParams) -> pd.DataFrame:
     """Assemble the tidy per-step frame, with PMV/PPD and aging severity computed in one batch."""
     frame = pd.DataFrame({"time_s": dist["time_s"].to_numpy()})
-    for j, name in enumerate(plant.STATES):
+    for j, name in enumerate(STATES):
         frame[name] = xs[:, j]
     obs = plant.observe(xs, params)
     frame["t_batt_K"] = obs[:, 1]
     frame["grad_K"] = xs[:, 1] - xs[:, 2]
-    for j, name in enumerate(plant.INPUTS):
+    for j, name in enumerate(INPUTS):
         frame[name] = us[:, j]
-    for name in plant.DISTURBANCES:
+    for name in DISTURBANCES:
         frame[name] = dist[name].to_numpy()
     frame["speed_m_per_s"] = dist["speed_m_per_s"].to_numpy()
     for c, v in rec.items():

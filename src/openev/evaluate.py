@@ -15,10 +15,10 @@ import importlib
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
-from . import controllers, episode, experiments, metrics, scenarios
+from . import control, episode, experiments, metrics, scenarios
+from .experiments import runner
 from .params import PlantParams
 
 
@@ -43,12 +43,12 @@ def load_factory(spec: str):
 def _run(ctrl, key: str, seed: int, plant_kind: str, p: PlantParams) -> dict:
     plant_model = None
     if plant_kind == "fmu":
-        from .fmu import FMUPlant
+        from .fmu.plant import FMUPlant
 
         plant_model = FMUPlant(p)
     try:
         _, k = episode.run_episode(scenarios.get(key), ctrl, seed, params=p, plant_model=plant_model,
-                                   forecaster=controllers.Forecaster(horizon=controllers.MPCConfig().horizon))
+                                   forecaster=control.Forecaster(horizon=control.MPCConfig().horizon))
     finally:
         if plant_model is not None:
             plant_model.close()
@@ -72,8 +72,8 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
     for k in keys:
         for s in range(seeds):
             if plant_kind != "python":
-                models = experiments._models()
-                for name, ctrl in (("rule_based", controllers.RuleBased()), ("paper_mpc", controllers.CEMMPC(models["sciml"]))):
+                models = runner._models()
+                for name, ctrl in (("rule_based", control.RuleBased()), ("paper_mpc", control.CEMMPC(models["sciml"]))):
                     rows.append({"scenario": k, "seed": s, "controller": name, **_run(ctrl, k, s, plant_kind, p)})
             ctrl = factory()
             rows.append({"scenario": k, "seed": s, "controller": "yours", **_run(ctrl, k, s, plant_kind, p)})

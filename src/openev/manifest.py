@@ -61,6 +61,7 @@ def entries(manifest: Path | None = None) -> dict[str, Entry]:
 
 
 def entry(name: str, manifest: Path | None = None) -> Entry:
+    """The manifest entry of input ``name`` (KeyError naming the known inputs otherwise)."""
     try:
         return entries(manifest)[name]
     except KeyError:
@@ -83,6 +84,7 @@ def resolve(location: str) -> Path:
 
 
 def sha256(path: Path, chunk: int = 1 << 20) -> str:
+    """Hex sha256 of a file, read in chunks."""
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         while block := fh.read(chunk):

@@ -27,8 +27,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from . import comfort
 from .params import PlantParams
+from .physics import air, comfort
+from .units import J_PER_KWH, S_PER_H
 
 GAIN_METRICS = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct")
 ALL_METRICS = GAIN_METRICS + ("aging_h", "violation_s")
@@ -42,29 +43,35 @@ def _dt(frame: pd.DataFrame) -> np.ndarray:
 
 
 def energy_kWh(frame: pd.DataFrame) -> float:
-    return float(np.sum(frame["p_hvac_W"].to_numpy() * _dt(frame)) / 3.6e6)
+    """HVAC electrical energy of the trip [kWh]: compressor (+ PTC), blower and pump."""
+    return float(np.sum(frame["p_hvac_W"].to_numpy() * _dt(frame)) / J_PER_KWH)
 
 
 def comfort_rmse(frame: pd.DataFrame) -> float:
+    """RMS of PMV over the trip [1], PMV clipped to the sensation scale [-3, 3]."""
     return float(np.sqrt(np.mean(comfort.pmv_clipped(frame["pmv"].to_numpy()) ** 2)))
 
 
 def co2_max_ppm(frame: pd.DataFrame) -> float:
+    """Peak cabin CO2 of the trip [ppm]."""
     return float(frame["co2_ppm"].max())
 
 
 def grad_mean_K(frame: pd.DataFrame) -> float:
+    """Time-mean core-to-surface cell gradient |T_core - T_surf| [K]."""
     return float(np.mean(np.abs(frame["t_core_K"].to_numpy() - frame["t_surf_K"].to_numpy())))
 
 
 def health_pct(frame: pd.DataFrame, p: PlantParams) -> float:
-    f = comfort.rebreathed_fraction(frame["co2_ppm"].to_numpy(), p.air)
+    """Wells–Riley infection probability of one susceptible occupant over the trip [%] (relative ranking)."""
+    f = air.rebreathed_fraction(frame["co2_ppm"].to_numpy(), p.air)
     dose = float(np.sum(f * _dt(frame)))
-    return float(100.0 * comfort.infection_probability(dose, frame["n_occ"].iloc[0], p.air))
+    return float(100.0 * air.infection_probability(dose, frame["n_occ"].iloc[0], p.air))
 
 
 def aging_h(frame: pd.DataFrame) -> float:
-    return float(np.sum(frame["severity"].to_numpy() * _dt(frame)) / 3600.0)
+    """Integral of the Arrhenius aging severity [h of equivalent ageing at 25 degC and zero current]."""
+    return float(np.sum(frame["severity"].to_numpy() * _dt(frame)) / S_PER_H)
 
 
 def violations(frame: pd.DataFrame, p: PlantParams) -> pd.DataFrame:
@@ -78,6 +85,7 @@ def violations(frame: pd.DataFrame, p: PlantParams) -> pd.DataFrame:
 
 
 def violation_s(frame: pd.DataFrame, p: PlantParams) -> float:
+    """Time outside any hard limit of :func:`violations` [s]."""
     return float(np.sum(violations(frame, p).any(axis=1).to_numpy() * _dt(frame)))
 
 

@@ -14,6 +14,8 @@ from . import paths
 
 
 def run(path: str | Path, timeout_s: int = 3600) -> Path:
+    """Execute a jupytext percent-format notebook from the repository root; the executed copy (with its
+    outputs, also on failure) goes to ``$OPENEV_CACHE/notebooks/<name>.ipynb``, whose path is returned."""
     import jupytext
     import nbclient
     import nbformat

@@ -3,7 +3,7 @@
 Every field carries, as :func:`dataclasses.field` metadata, its unit, its physical bounds
 and its source: a citation key in ``paper/refs.bib``, ``assumed`` with the reason, or
 ``reduced`` for the cabin parameters identified from the 8-node reference cabin
-(:func:`openev.reference_cabin.identify_two_node`; a gate re-derives them).
+(:func:`openev.validation.cabin_reference.identify_two_node`; a gate re-derives them).
 Constructing a set with a value outside its bounds raises :class:`ParameterError` naming
 the field.  Variants are made with :func:`dataclasses.replace` or :func:`perturb`.
 
@@ -56,19 +56,19 @@ class VehicleParams(_Checked):
 
     mass_kg: float = P(1331.0, "kg", 800.0, 3000.0, "bmw2013i3",
                        "test mass: 1195 kg DIN kerb mass + 136 kg (EPA test-weight allowance)")
-    c_drag: float = P(0.29, "-", 0.15, 0.5, "bmw2013i3", "aerodynamic drag coefficient")
-    frontal_area_m2: float = P(2.38, "m^2", 1.5, 3.5, "bmw2013i3", "frontal area")
-    c_rr: float = P(0.0085, "-", 0.005, 0.02, "assumed",
+    c_drag: float = P(0.29, "1", 0.15, 0.5, "bmw2013i3", "aerodynamic drag coefficient")
+    frontal_area_m2: float = P(2.38, "m2", 1.5, 3.5, "bmw2013i3", "frontal area")
+    c_rr: float = P(0.0085, "1", 0.005, 0.02, "assumed",
                     "rolling-resistance coefficient; typical of low-rolling-resistance tyres (gillespie1992)")
-    eta_drive: float = P(0.90, "-", 0.7, 0.98, "assumed",
+    eta_drive: float = P(0.90, "1", 0.7, 0.98, "assumed",
                          "battery-to-wheel efficiency in traction (motor, inverter, gear); fastsim2015 range")
-    eta_regen: float = P(0.70, "-", 0.3, 0.95, "assumed",
+    eta_regen: float = P(0.70, "1", 0.3, 0.95, "assumed",
                          "wheel-to-battery efficiency of regenerative braking, incl. blending with friction brakes")
     p_regen_max_W: float = P(50e3, "W", 0.0, 150e3, "bmw2013i3", "regenerative power limit at the battery")
     p_trac_max_W: float = P(125e3, "W", 50e3, 300e3, "bmw2013i3", "peak motor power (traction limit at the battery)")
     p_aux_W: float = P(250.0, "W", 0.0, 1500.0, "assumed", "12 V auxiliary load (electronics, lights)")
-    rho_air_kg_m3: float = P(1.2, "kg/m^3", 0.9, 1.4, "ashrae2021", "air density for the aerodynamic load")
-    g_m_s2: float = P(9.80665, "m/s^2", 9.78, 9.84, "iso80000", "standard gravitational acceleration")
+    rho_air_kg_m3: float = P(1.2, "kg/m3", 0.9, 1.4, "ashrae2021", "air density for the aerodynamic load")
+    g_m_s2: float = P(9.80665, "m/s2", 9.78, 9.84, "iso80000", "standard gravitational acceleration")
 
 
 # --------------------------------------------------------------------------- battery
@@ -76,13 +76,13 @@ class VehicleParams(_Checked):
 class BatteryParams(_Checked):
     """Two-state (core/surface) electro-thermal pack model and aging proxy (96s1p, 60 Ah)."""
 
-    capacity_Ah: float = P(60.0, "A h", 20.0, 200.0, "bmw2013i3", "nominal cell (= pack, 1p) capacity")
-    n_series: float = P(96.0, "-", 50.0, 200.0, "bmw2013i3", "cells in series")
+    capacity_Ah: float = P(60.0, "A.h", 20.0, 200.0, "bmw2013i3", "nominal cell (= pack, 1p) capacity")
+    n_series: float = P(96.0, "1", 50.0, 200.0, "bmw2013i3", "cells in series")
     ocv_0_V: float = P(3.527, "V", 3.0, 3.8, "steinstraeter2020data",
                        "cell open-circuit voltage at SOC 0, linear fit to the BMW i3 logs at |I| < 5 A")
     ocv_slope_V: float = P(0.641, "V", 0.2, 1.2, "steinstraeter2020data",
                            "cell OCV rise from SOC 0 to 1 (same fit)")
-    r0_ref_ohm: float = P(0.10, "ohm", 0.02, 0.5, "assumed",
+    r0_ref_ohm: float = P(0.10, "Ohm", 0.02, 0.5, "assumed",
                           "pack ohmic resistance at 25 degC (about 1 mOhm per 60 Ah prismatic cell); lin2014 scale")
     r0_ea_J_mol: float = P(25e3, "J/mol", 5e3, 60e3, "assumed",
                            "Arrhenius activation energy of R0 (R0 doubles to triples from 25 to 0 degC)")
@@ -98,9 +98,12 @@ class BatteryParams(_Checked):
                       "surface-to-ambient convection of the under-floor pack")
     i_max_A: float = P(400.0, "A", 100.0, 1000.0, "steinstraeter2020data",
                        "discharge current limit (the i3 logs peak at 398 A)")
+    bms_loss_frac_max: float = P(0.45, "1", 0.05, 0.5, "assumed",
+                                 "largest resistive loss R0 I / V_oc the BMS allows (terminal efficiency >= 55 %: "
+                                 "the derating of a cold pack; <= 0.5 keeps the current real)")
     aging_ea_J_mol: float = P(31.5e3, "J/mol", 10e3, 80e3, "wang2011",
                               "activation energy of the Arrhenius aging severity")
-    aging_c_rate_coeff: float = P(0.3, "-", 0.0, 2.0, "wang2011", "C-rate factor of the severity (1 + k |C|)")
+    aging_c_rate_coeff: float = P(0.3, "1", 0.0, 2.0, "wang2011", "C-rate factor of the severity (1 + k |C|)")
     t_ref_K: float = P(298.15, "K", 273.15, 323.15, "wang2011", "reference temperature of R0 and aging")
 
     @property
@@ -117,18 +120,18 @@ class HeatPumpParams(_Checked):
                             "compressor electrical power at u_comp = 1 (the i3 logs peak at 3.3 kW A/C power)")
     p_heat_max_W: float = P(6000.0, "W", 1000.0, 12e3, "steinstraeter2020data",
                             "heating-mode electrical power at u_comp = 1 (heat pump + PTC stage; i3 logs: 5.5-7 kW)")
-    cop_cool_ref: float = P(3.0, "-", 1.5, 6.0, "assumed", "cooling COP at the reference ambient (R134a, 25 degC)")
+    cop_cool_ref: float = P(3.0, "1", 1.5, 6.0, "assumed", "cooling COP at the reference ambient (R134a, 25 degC)")
     cop_cool_slope_per_K: float = P(0.08, "1/K", 0.0, 0.3, "assumed", "fall of the cooling COP per K of ambient")
-    cop_cool_min: float = P(1.2, "-", 0.5, 3.0, "assumed", "floor of the cooling COP at very hot ambient")
-    cop_heat_ref: float = P(3.0, "-", 1.5, 6.0, "assumed", "heating COP at mild ambient (R134a heat pump)")
+    cop_cool_min: float = P(1.2, "1", 0.5, 3.0, "assumed", "floor of the cooling COP at very hot ambient")
+    cop_heat_ref: float = P(3.0, "1", 1.5, 6.0, "assumed", "heating COP at mild ambient (R134a heat pump)")
     cop_heat_t_half_K: float = P(263.15, "K", 243.15, 283.15, "assumed",
                                  "ambient at which the heating COP is half-way to the resistive floor of 1")
     cop_heat_width_K: float = P(6.0, "K", 1.0, 20.0, "assumed", "width of the heating-COP roll-off")
     t_cop_ref_K: float = P(298.15, "K", 283.15, 313.15, "assumed", "reference ambient of the cooling COP")
     t_mode_switch_K: float = P(288.15, "K", 273.15, 298.15, "assumed",
                                "ambient at and above which the HVAC ECU runs the circuit in cooling mode")
-    eta_cab: float = P(0.90, "-", 0.5, 1.0, "assumed", "fraction of the cabin share reaching the cabin air")
-    eta_batt: float = P(0.85, "-", 0.5, 1.0, "assumed", "fraction of the battery share reaching the coolant")
+    eta_cab: float = P(0.90, "1", 0.5, 1.0, "assumed", "fraction of the cabin share reaching the cabin air")
+    eta_batt: float = P(0.85, "1", 0.5, 1.0, "assumed", "fraction of the battery share reaching the coolant")
     t_evap_min_K: float = P(278.15, "K", 271.15, 288.15, "assumed",
                             "coldest supply air the evaporator can deliver (approach limit)")
     t_cond_max_K: float = P(328.15, "K", 313.15, 343.15, "assumed",
@@ -147,7 +150,7 @@ class HeatPumpParams(_Checked):
 class CabinParams(_Checked):
     """Two-node cabin (air with fast surfaces; trim/interior mass)."""
 
-    volume_m3: float = P(2.6, "m^3", 1.5, 6.0, "assumed", "cabin air volume of a compact four-seater")
+    volume_m3: float = P(2.6, "m3", 1.5, 6.0, "assumed", "cabin air volume of a compact four-seater")
     c_air_J_K: float = P(2.0e4, "J/K", 3e3, 1e5, "assumed",
                          "air node: 3 kg of air plus the fast surface layers coupled to it (marcos2014)")
     c_trim_J_K: float = P(8.0e4, "J/K", 2e4, 5e5, "assumed",
@@ -158,12 +161,12 @@ class CabinParams(_Checked):
                            "shell (glazing, roof, doors, floor) to ambient; steady total with ua_W_K "
                            "~30 W/K, the scale of marcos2014")
     h_at_W_K: float = P(93.1, "W/K", 10.0, 400.0, "reduced", "air-to-trim convection, ~10 m^2 at 10 W/(m^2 K)")
-    solar_aperture_m2: float = P(0.9, "m^2", 0.1, 3.0, "assumed",
+    solar_aperture_m2: float = P(0.9, "m2", 0.1, 3.0, "assumed",
                                  "glazing area x SHGC x projection: solar gain = aperture x I_sol")
-    beta_trim: float = P(0.842, "-", 0.0, 1.0, "reduced", "share of the solar gain absorbed by the trim")
+    beta_trim: float = P(0.842, "1", 0.0, 1.0, "reduced", "share of the solar gain absorbed by the trim")
     m_inf_kg_s: float = P(0.004, "kg/s", 0.0, 0.05, "assumed", "infiltration of outside air (~4 air changes/h)")
-    cp_air_J_kgK: float = P(1006.0, "J/(kg K)", 1000.0, 1010.0, "ashrae2021", "specific heat of air")
-    rho_air_kg_m3: float = P(1.2, "kg/m^3", 0.9, 1.4, "ashrae2021", "air density for the CO2 balance")
+    cp_air_J_kgK: float = P(1006.0, "J/(kg.K)", 1000.0, 1010.0, "ashrae2021", "specific heat of air")
+    rho_air_kg_m3: float = P(1.2, "kg/m3", 0.9, 1.4, "ashrae2021", "air density for the CO2 balance")
     q_occ_W: float = P(80.0, "W", 50.0, 150.0, "ashrae2021", "sensible heat per seated occupant")
 
 
@@ -172,25 +175,25 @@ class CabinParams(_Checked):
 class AirQualityParams(_Checked):
     """CO2 balance and the Rudnick–Milton / Wells–Riley ventilation-health proxy."""
 
-    co2_gen_m3_s: float = P(5.0e-6, "m^3/s", 2e-6, 1.5e-5, "persily2017",
+    co2_gen_m3_s: float = P(5.0e-6, "m3/s", 2e-6, 1.5e-5, "persily2017",
                             "CO2 generation per occupant at 1.2 met (adult, seated)")
     co2_amb_ppm: float = P(420.0, "ppm", 350.0, 600.0, "assumed", "outdoor CO2 (2020s background)")
     co2_exhaled_ppm: float = P(38000.0, "ppm", 30000.0, 50000.0, "rudnick2003",
                                "CO2 added to exhaled breath, C_a of the rebreathed fraction")
     quanta_per_s: float = P(25.0 / 3600.0, "quanta/s", 0.0, 0.1, "buonanno2020",
                             "quanta emission of one infector (relative ranking only)")
-    n_infectors: float = P(1.0, "-", 0.0, 5.0, "assumed", "infectors among the occupants (proxy)")
+    n_infectors: float = P(1.0, "1", 0.0, 5.0, "assumed", "infectors among the occupants (proxy)")
 
 
 # --------------------------------------------------------------------------- comfort
 @dataclass(frozen=True)
 class ComfortParams(_Checked):
-    """PMV/PPD inputs (ISO 7730) that do not come from the cabin state."""
+    """PMV/PPD inputs (ISO 7730) that do not come from the cabin state (humidity, clothing and
+    activity are the scenario's: :class:`openev.scenarios.Scenario`)."""
 
-    rh_pct: float = P(40.0, "%", 10.0, 90.0, "assumed", "cabin relative humidity (sensible-only model)")
     air_speed_min_m_s: float = P(0.1, "m/s", 0.0, 0.5, "iso7730", "air speed at the occupant, blower off")
     air_speed_blow_m_s: float = P(0.4, "m/s", 0.0, 1.5, "assumed", "added air speed at full blower")
-    trim_view_factor: float = P(0.7, "-", 0.0, 1.0, "assumed",
+    trim_view_factor: float = P(0.7, "1", 0.0, 1.0, "assumed",
                                 "share of the occupant's radiant view on the trim (rest: glazing at air temperature)")
 
 
@@ -208,7 +211,39 @@ class GuardParams(_Checked):
     t_cab_max_K: float = P(305.15, "K", 298.15, 318.15, "assumed", "hard cabin upper limit after pull-down (32 degC)")
     t_cab_min_K: float = P(285.15, "K", 278.15, 295.15, "assumed", "hard cabin lower limit after warm-up (12 degC)")
     pulldown_s: float = P(900.0, "s", 0.0, 3600.0, "assumed", "time allowed to bring the cabin inside its limits")
-    pmv_band: float = P(0.5, "-", 0.1, 1.5, "iso7730", "comfort band |PMV| <= 0.5 (ISO 7730 category B)")
+    pmv_band: float = P(0.5, "1", 0.1, 1.5, "iso7730", "comfort band |PMV| <= 0.5 (ISO 7730 category B)")
+
+
+# --------------------------------------------------------------------------- references
+@dataclass(frozen=True)
+class ReferenceParams(_Checked):
+    """Totals of the 8-node reference cabin and the layered reference battery (the FMU's too).
+
+    The per-surface distributions of the cabin totals are node tables in
+    :mod:`openev.validation.cabin_reference`; the plant's two-node parameters are reduced
+    from this reference (source ``reduced`` in :class:`CabinParams`), not the other way round.
+    """
+
+    cab_c_air_J_K: float = P(2.0e4, "J/K", 5e3, 1e5, "assumed", "air and the light layers coupled to it (marcos2014 scale)")
+    cab_c_surf_J_K: float = P(8.0e4, "J/K", 2e4, 5e5, "assumed",
+                              "interior and shell surface layers active on trip time scales")
+    cab_h_as_W_K: float = P(100.0, "W/K", 20.0, 400.0, "assumed", "air-to-surface convection, ~10 m2 at 10 W/(m2.K)")
+    cab_ua_direct_W_K: float = P(12.0, "W/K", 2.0, 60.0, "assumed", "air to ambient not through a surface (seals, vents)")
+    cab_ua_shell_W_K: float = P(30.0, "W/K", 5.0, 150.0, "assumed",
+                                "shell surfaces to ambient (outside films, layers; marcos2014 scale)")
+    cab_solar_air: float = P(0.2, "1", 0.0, 1.0, "assumed",
+                             "share of the transmitted solar gain absorbed by air-coupled light layers")
+    cab_air_front_share: float = P(0.55, "1", 0.3, 0.7, "assumed",
+                                   "capacity (volume) share of the front air zone (dash, footwells)")
+    cab_supply_front: float = P(0.7, "1", 0.3, 1.0, "assumed", "share of HVAC supply and fresh air to the front zone")
+    cab_occ_front: float = P(0.6, "1", 0.3, 1.0, "assumed", "share of the occupants' heat in the front zone")
+    cab_m_mix_base_kg_s: float = P(0.02, "kg/s", 0.0, 0.2, "assumed",
+                                   "front/rear air exchange with the blower off (buoyancy, leakage)")
+    cab_m_mix_blow: float = P(0.5, "1", 0.0, 2.0, "assumed", "added front/rear exchange per kg/s of blower flow")
+    cab_h_rad_W_K: float = P(60.0, "W/K", 10.0, 200.0, "assumed",
+                             "linearised long-wave exchange among the surfaces (~10 m2 x 6 W/(m2.K))")
+    batt_g_int_W_K: float = P(1000.0, "W/K", 100.0, 1e4, "assumed",
+                              "internal conduction of the 96 cells, mean to surface (~10 W/K per cell)")
 
 
 @dataclass(frozen=True)
@@ -222,6 +257,7 @@ class PlantParams:
     air: AirQualityParams = field(default_factory=AirQualityParams)
     comfort: ComfortParams = field(default_factory=ComfortParams)
     guards: GuardParams = field(default_factory=GuardParams)
+    reference: ReferenceParams = field(default_factory=ReferenceParams)
 
 
 SUBSYSTEMS = tuple(f.name for f in fields(PlantParams))

@@ -17,7 +17,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "data"
-RAW = DATA / "raw"
 MANIFEST = DATA / "MANIFEST.csv"
 RESULTS = ROOT / "results"
 TABLES = RESULTS / "tables"
@@ -25,7 +24,6 @@ FIGURES = RESULTS / "figures"
 VALUES = RESULTS / "values"
 RUNS = RESULTS / "runs"
 MODELS = RESULTS / "models"
-NOTEBOOKS = ROOT / "notebooks"
 PAPER = ROOT / "paper"
 
 

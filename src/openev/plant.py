@@ -1,37 +1,32 @@
 """The coupled plant: battery, heat pump with capacity split, two-node cabin, CO2.
 
-Vocabulary (shared with the FMU and every table)::
+The state, input and disturbance vectors are those of :mod:`openev.vocabulary`::
 
     state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm]
     input        u = [u_comp, u_blow, u_pump, f_fresh, s_batt]       each in [0, 1]
     disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ]
 
-Every function is pure and vectorised over a leading batch axis ``B``: ``x[B, 6]``,
-``u[B, 5]``, ``d[B, 4]``.  The integrator is explicit Euler at ``dt = 1 s`` (the fastest
+This module composes the balances of :mod:`openev.physics` (it writes none of its own):
+:func:`flows` evaluates every power and heat flow of an instant, :func:`derivatives` the
+six state derivatives, :func:`step` one explicit-Euler step at ``dt = 1 s`` (the fastest
 time constant, the cabin air node, is ~50 s), so the discrete energy, charge and CO2
-balances close to round-off (:func:`balance_residuals`).
+balances close to round-off (:func:`balance_residuals`).  :class:`PythonPlant` gives it
+the stateful ``reset``/``advance`` interface of an episode (the FMU plant has the same).
+
+Every function is pure and vectorised over a leading batch axis ``B``: ``x[B, 6]``,
+``u[B, 5]``, ``d[B, 4]``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import battery, heatpump
 from .params import PlantParams
+from .physics import air, battery, cabin, heatpump
+from .units import S_PER_H
+from .vocabulary import DISTURBANCES, DT_S, FLOW_COLUMNS, INPUTS, N_D, N_U, N_X, STATES
 
-STATES = ("soc", "t_core_K", "t_surf_K", "t_air_K", "t_trim_K", "co2_ppm")
-INPUTS = ("u_comp", "u_blow", "u_pump", "f_fresh", "s_batt")
-DISTURBANCES = ("p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ")
-OBSERVED = ("soc", "t_batt_K", "t_cab_K", "co2_ppm")
-N_X, N_U, N_D = len(STATES), len(INPUTS), len(DISTURBANCES)
-DT_S = 1.0
 ULPS = 4.0  # round-off floor of the balance check, in units in the last place of the state
-
-# physically admissible ranges of the states and disturbances (for input checking and fuzzing)
-STATE_RANGE = {"soc": (0.0, 1.0), "t_core_K": (223.15, 353.15), "t_surf_K": (223.15, 353.15),
-               "t_air_K": (223.15, 363.15), "t_trim_K": (223.15, 373.15), "co2_ppm": (300.0, 20000.0)}
-DISTURBANCE_RANGE = {"p_trac_W": (-150e3, 300e3), "t_amb_K": (233.15, 328.15),
-                     "i_sol_W_m2": (0.0, 1400.0), "n_occ": (0.0, 5.0)}
 
 
 def _as_batch(a, n: int, name: str) -> np.ndarray:
@@ -72,97 +67,85 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return x, u, d
 
 
-def flows(x, u, d, p: PlantParams, closures: str = "plant") -> dict[str, np.ndarray]:
+def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
     """Every power and heat flow of one instant [W] (and the current [A]).
 
-    ``closures="nominal"`` replaces the plant's hard closures by the simple ones a designer
-    would start from (the nominal model of :mod:`openev.surrogates`): a constant COP at its
-    reference value and an ideal approach-temperature limit (HVAC heat delivered as
-    requested up to the limit, ``min`` instead of the plant's smooth ``tanh`` roll-off).
-    Charge, CO2 and electrical power are unaffected.
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (B, 6)
+    u : numpy.ndarray, shape (B, 5)
+    d : numpy.ndarray, shape (B, 4)
+    p : PlantParams
 
-    Signs: ``q_cab_hvac_W`` and ``q_batt_hvac_W`` are heat *into* the cabin air and the
-    battery surface (negative when cooling); ``q_hp_amb_W`` is heat the refrigerant
-    circuit rejects to ambient; ``p_*`` are electrical powers drawn from the pack.
+    Returns
+    -------
+    dict of numpy.ndarray, shape (B,)
+        Signs: ``q_cab_hvac_W`` and ``q_batt_hvac_W`` are heat *into* the cabin air and the
+        battery surface (negative when cooling); ``q_hp_amb_W`` is heat the refrigerant
+        circuit rejects to ambient; ``p_*`` are electrical powers drawn from the pack.
     """
-    b, hp, cab, air = p.battery, p.heat_pump, p.cabin, p.air
+    b, hp, cab = p.battery, p.heat_pump, p.cabin
     soc, t_core, t_surf, t_air, t_trim, co2 = x.T
     u_comp, u_blow, u_pump, f_fresh, s_batt = u.T
     p_trac, t_amb, i_sol, n_occ = d.T
 
     # heat pump: one capacity, split by s_batt, saturated by the approach temperatures
-    cooling = t_amb >= hp.t_mode_switch_K
-    p_comp = u_comp * np.where(cooling, hp.p_comp_max_W, hp.p_heat_max_W)
-    if closures == "plant":
-        cop = heatpump.cop(t_amb, hp)
-    elif closures == "nominal":
-        cop = np.where(cooling, hp.cop_cool_ref, hp.cop_heat_ref)
-    else:
-        raise ValueError(f"closures must be 'plant' or 'nominal', got {closures!r}")
+    cooling = heatpump.is_cooling(t_amb, hp)
+    p_comp, p_blow, p_pump = heatpump.electrical_power_W(u_comp, u_blow, u_pump, cooling, hp)
+    cop = heatpump.cop(t_amb, hp)
     q_avail = cop * p_comp
-    m_blow = u_blow * hp.m_blow_max_kg_s
-    t_mix = f_fresh * t_amb + (1.0 - f_fresh) * t_air
-    q_cab_max = m_blow * cab.cp_air_J_kgK * np.where(cooling, t_mix - hp.t_evap_min_K, hp.t_cond_max_K - t_mix)
-    g_loop = u_pump * hp.g_loop_max_W_K
-    q_bat_max = g_loop * np.where(cooling, t_surf - hp.t_chiller_min_K, hp.t_coolant_max_K - t_surf)
-    sign = np.where(cooling, -1.0, 1.0)
-    if closures == "plant":
-        q_cab = sign * heatpump.saturate((1.0 - s_batt) * q_avail * hp.eta_cab, q_cab_max)
-        q_bat = sign * heatpump.saturate(s_batt * q_avail * hp.eta_batt, q_bat_max)
-    else:
-        q_cab = sign * np.clip((1.0 - s_batt) * q_avail * hp.eta_cab, 0.0, np.maximum(q_cab_max, 0.0))
-        q_bat = sign * np.clip(s_batt * q_avail * hp.eta_batt, 0.0, np.maximum(q_bat_max, 0.0))
-    p_blow = hp.p_blow_max_W * u_blow ** 3
-    p_pump = hp.p_pump_max_W * u_pump ** 3
+    m_blow = heatpump.blower_flow_kg_s(u_blow, hp)
+    t_mix = heatpump.mixed_air_K(f_fresh, t_amb, t_air)
+    q_cab_max = heatpump.supply_limit_W(m_blow, t_mix, cooling, hp, cab.cp_air_J_kgK)
+    q_bat_max = heatpump.loop_limit_W(u_pump, t_surf, cooling, hp)
+    sign = heatpump.heat_sign(cooling)
+    q_cab_req, q_bat_req = heatpump.split_request_W(q_avail, s_batt, hp)
+    q_cab = sign * heatpump.saturate(q_cab_req, q_cab_max)
+    q_bat = sign * heatpump.saturate(q_bat_req, q_bat_max)
     p_hvac = p_comp + p_blow + p_pump
 
     # battery electrics: exact Thevenin root, demand above the derated limit goes unmet
-    v_oc = battery.ocv(soc, b)
-    r = battery.r0(t_core, b)
     p_demand = p_trac + p.vehicle.p_aux_W + p_hvac
-    p_load = np.minimum(p_demand, battery.deliverable_power(v_oc, r, b.i_max_A))
-    i = battery.current(p_load, v_oc, r)
-    q_gen = i * i * r
+    pack = battery.pack_current(soc, t_core, p_demand, b)
+    p_load = pack["p_load_W"]
 
-    m_fresh = f_fresh * m_blow + cab.m_inf_kg_s
-    q_sol = cab.solar_aperture_m2 * i_sol
+    m_fresh = cabin.outside_air_kg_s(f_fresh, m_blow, cab)
     return {
         "p_comp_W": p_comp, "p_blow_W": p_blow, "p_pump_W": p_pump, "p_hvac_W": p_hvac,
         "p_load_W": p_load, "p_unmet_W": p_demand - p_load, "p_trac_W": p_load - p.vehicle.p_aux_W - p_hvac,
-        "v_oc_V": v_oc, "r0_ohm": r, "i_A": i, "q_gen_W": q_gen,
+        "v_oc_V": pack["v_oc_V"], "r0_ohm": pack["r0_ohm"], "i_A": pack["i_A"], "q_gen_W": pack["q_gen_W"],
         "cop": cop, "q_avail_W": q_avail, "q_cab_hvac_W": q_cab, "q_batt_hvac_W": q_bat,
         "q_hp_amb_W": p_comp - q_cab - q_bat, "cooling": cooling.astype(float),
         "g_cs_W_K": battery.core_surface_conductance(u_pump, b),
         "q_batt_amb_W": b.ha_W_K * (t_surf - t_amb),
-        "q_sol_W": q_sol, "q_occ_W": n_occ * cab.q_occ_W,
+        "q_sol_W": cabin.solar_gain_W(i_sol, cab), "q_occ_W": cabin.occupant_heat_W(n_occ, cab),
         "q_env_W": cab.ua_W_K * (t_amb - t_air) + cab.ua_trim_W_K * (t_amb - t_trim), "m_fresh_kg_s": m_fresh,
         "q_fresh_W": m_fresh * cab.cp_air_J_kgK * (t_amb - t_air),
         "q_air_trim_W": cab.h_at_W_K * (t_air - t_trim),
-        "co2_gen_ppm_m3_s": n_occ * air.co2_gen_m3_s * 1e6,
+        "co2_gen_ppm_m3_s": air.co2_generation_ppm_m3_s(n_occ, p.air),
     }
 
 
 def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
-    """Time derivatives of the six states from the flows of :func:`flows`."""
-    b, cab, air = p.battery, p.cabin, p.air
+    """Time derivatives of the six states from the flows of :func:`flows` (each from its :mod:`openev.physics` balance)."""
+    b, cab = p.battery, p.cabin
     _, t_core, t_surf, t_air, t_trim, co2 = x.T
     t_amb = d[:, 1]
     q_cs = f["g_cs_W_K"] * (t_core - t_surf)
     dx = np.empty((f["i_A"].shape[0], N_X))
-    dx[:, 0] = -f["i_A"] / (3600.0 * b.capacity_Ah)
-    dx[:, 1] = (f["q_gen_W"] - q_cs) / b.c_core_J_K
-    dx[:, 2] = (q_cs + f["q_batt_hvac_W"] + f["p_pump_W"] - b.ha_W_K * (t_surf - t_amb)) / b.c_surf_J_K
-    dx[:, 3] = (f["q_cab_hvac_W"] + f["p_blow_W"] + f["q_occ_W"] + (1.0 - cab.beta_trim) * f["q_sol_W"]
-                + (cab.ua_W_K + f["m_fresh_kg_s"] * cab.cp_air_J_kgK) * (t_amb - t_air)
-                + cab.h_at_W_K * (t_trim - t_air)) / cab.c_air_J_K
-    dx[:, 4] = (cab.beta_trim * f["q_sol_W"] + cab.h_at_W_K * (t_air - t_trim)
-                + cab.ua_trim_W_K * (t_amb - t_trim)) / cab.c_trim_J_K
-    dx[:, 5] = (f["co2_gen_ppm_m3_s"] - f["m_fresh_kg_s"] / cab.rho_air_kg_m3 * (co2 - air.co2_amb_ppm)) / cab.volume_m3
+    dx[:, 0] = battery.soc_rate(f["i_A"], b)
+    dx[:, 1] = battery.core_heat_W(f["q_gen_W"], q_cs) / b.c_core_J_K
+    dx[:, 2] = battery.surface_heat_W(q_cs, f["q_batt_hvac_W"], f["p_pump_W"], t_surf, t_amb, b.ha_W_K) / b.c_surf_J_K
+    g_amb = cabin.air_to_ambient_W_K(f["m_fresh_kg_s"], cab)
+    dx[:, 3] = cabin.air_heat_W(t_air, t_trim, t_amb, f["q_cab_hvac_W"], f["p_blow_W"], f["q_occ_W"], f["q_sol_W"],
+                                g_amb, cab.h_at_W_K, cab.beta_trim) / cab.c_air_J_K
+    dx[:, 4] = cabin.trim_heat_W(t_air, t_trim, t_amb, f["q_sol_W"], cab.ua_trim_W_K, cab.h_at_W_K,
+                                 cab.beta_trim) / cab.c_trim_J_K
+    dx[:, 5] = air.co2_rate_ppm_s(co2, f["m_fresh_kg_s"], f["co2_gen_ppm_m3_s"], cab, p.air)
     return dx
 
 
-def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_flows: bool = False,
-         closures: str = "plant"):
+def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_flows: bool = False):
     """Advance the plant by ``dt_s`` (explicit Euler) under held ``u`` and ``d``.
 
     Returns ``x_next`` (and the flows of the step if ``with_flows``).  ``check=False``
@@ -170,7 +153,7 @@ def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_f
     """
     if check:
         x, u, d = validate(x, u, d)
-    f = flows(x, u, d, p, closures)
+    f = flows(x, u, d, p)
     x_next = x + dt_s * derivatives(x, f, d, p)
     np.clip(x_next[:, 0], 0.0, 1.0, out=x_next[:, 0])
     return (x_next, f) if with_flows else x_next
@@ -179,8 +162,7 @@ def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_f
 def observe(x, p: PlantParams) -> np.ndarray:
     """Observed state ``[soc, t_batt_K, t_cab_K, co2_ppm]``; T_batt is capacity-weighted."""
     x = np.asarray(x, dtype=float)
-    b = p.battery
-    t_batt = (b.c_core_J_K * x[..., 1] + b.c_surf_J_K * x[..., 2]) / b.c_total_J_K
+    t_batt = battery.mean_temperature(x[..., 1], x[..., 2], p.battery)
     return np.stack([x[..., 0], t_batt, x[..., 3], x[..., 5]], axis=-1)
 
 
@@ -199,12 +181,11 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
     float64 resolution is round-off, not a violation), divided by the sum of the
     magnitudes of the balance's terms.
     """
-    b, cab, air = p.battery, p.cabin, p.air
+    b, cab, aq = p.battery, p.cabin, p.air
     dsoc = x_next[:, 0] - x[:, 0]
     d_core, d_surf = x_next[:, 1] - x[:, 1], x_next[:, 2] - x[:, 2]
     d_air, d_trim = x_next[:, 3] - x[:, 3], x_next[:, 4] - x[:, 4]
     d_co2 = x_next[:, 5] - x[:, 5]
-    t_amb = d[:, 1]
 
     eps = ULPS * np.finfo(float).eps
 
@@ -221,16 +202,55 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
     q_cab_amb = -(f["q_env_W"] + f["q_fresh_W"])  # cabin heat lost to ambient (W)
     return {
         "electrical": rel(e_chem, -f["p_load_W"] * dt_s, -f["q_gen_W"] * dt_s),
-        "charge": rel(3600.0 * b.capacity_Ah * dsoc, f["i_A"] * dt_s, stored=3600.0 * b.capacity_Ah * x[:, 0]),
+        "charge": rel(S_PER_H * b.capacity_Ah * dsoc, f["i_A"] * dt_s, stored=S_PER_H * b.capacity_Ah * x[:, 0]),
         "battery": rel(s_batt, -f["q_gen_W"] * dt_s, -f["q_batt_hvac_W"] * dt_s, -f["p_pump_W"] * dt_s,
                        f["q_batt_amb_W"] * dt_s, stored=u_batt),
         "cabin": rel(s_cab, -f["q_cab_hvac_W"] * dt_s, -f["p_blow_W"] * dt_s, -f["q_occ_W"] * dt_s,
                      -f["q_sol_W"] * dt_s, q_cab_amb * dt_s, stored=u_cab),
         "co2": rel(cab.volume_m3 * d_co2, -f["co2_gen_ppm_m3_s"] * dt_s,
-                   f["m_fresh_kg_s"] / cab.rho_air_kg_m3 * (x[:, 5] - air.co2_amb_ppm) * dt_s,
+                   f["m_fresh_kg_s"] / cab.rho_air_kg_m3 * (x[:, 5] - aq.co2_amb_ppm) * dt_s,
                    stored=cab.volume_m3 * x[:, 5]),
         "vehicle": rel(e_chem, f["q_sol_W"] * dt_s, f["q_occ_W"] * dt_s,
                        -f["p_trac_W"] * dt_s, -p.vehicle.p_aux_W * np.ones_like(e_chem) * dt_s,
                        -s_batt, -s_cab, -f["q_hp_amb_W"] * dt_s, -f["q_batt_amb_W"] * dt_s, -q_cab_amb * dt_s,
                        stored=u_batt + u_cab),
     }
+
+
+class PythonPlant:
+    """The Python plant with the stateful ``reset``/``advance`` interface of an episode."""
+
+    name = "python"
+
+    def __init__(self, params: PlantParams | None = None):
+        self.params = params or PlantParams()
+        self.x: np.ndarray | None = None
+
+    def reset(self, x0) -> np.ndarray:
+        self.x = np.asarray(x0, dtype=float).reshape(1, N_X).copy()
+        validate(self.x, np.zeros((1, N_U)), np.array([[0.0, 293.15, 0.0, 1.0]]))
+        return self.x[0].copy()
+
+    def advance(self, u, d_block) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Hold ``u`` over the rows of ``d_block`` (one per 1 s step).
+
+        Returns the states *after* each step ``[n, 6]`` and the flows *during* each step.
+        """
+        if self.x is None:
+            raise RuntimeError("call reset(x0) before advance()")
+        u = np.asarray(u, dtype=float).reshape(1, N_U)
+        d_block = np.asarray(d_block, dtype=float).reshape(-1, N_D)
+        validate(self.x, u, d_block[:1])
+        n = len(d_block)
+        xs = np.empty((n, N_X))
+        rec = {k: np.empty(n) for k in FLOW_COLUMNS}
+        x = self.x
+        for k in range(n):
+            x, f = step(x, u, d_block[k:k + 1], self.params, check=False, with_flows=True)
+            xs[k] = x[0]
+            for c in FLOW_COLUMNS:
+                rec[c][k] = f[c][0]
+        if not np.isfinite(xs).all():
+            raise FloatingPointError("plant state became non-finite")
+        self.x = x
+        return xs, rec

@@ -28,6 +28,7 @@ def _atomic_write(path: Path, text: str) -> Path:
 
 
 def latex_escape(s: str) -> str:
+    """``s`` with LaTeX's special characters escaped."""
     rep = {"&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{", "}": r"\}",
            "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
     return "".join(rep.get(c, c) for c in str(s))

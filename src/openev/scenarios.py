@@ -16,10 +16,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from . import data, roadload
+from . import data
 from .params import VehicleParams
-from .plant import STATES
+from .physics import roadload
 from .units import c_to_k
+from .vocabulary import STATES
 
 
 @dataclass(frozen=True)
@@ -184,6 +185,7 @@ SCENARIOS: dict[str, Scenario] = {s.key: s for s in [
 
 
 def get(key: str) -> Scenario:
+    """The scenario named ``key`` (one of :data:`SCENARIOS`); a clear error for any other name."""
     try:
         return SCENARIOS[key]
     except KeyError:

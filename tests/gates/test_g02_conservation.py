@@ -3,7 +3,7 @@ round-off (relative 1e-9) in the discrete scheme, and no admissible input gives 
 
 import numpy as np
 
-from openev import episode, plant, scenarios
+from openev import control, episode, plant, scenarios, vocabulary
 from openev.params import PlantParams
 
 CLAIM = "plant closes energy, charge and CO2 balances each step; no NaN/inf for admissible inputs"
@@ -44,7 +44,7 @@ def test_balances_close_along_every_scenario(gate):
     p = PlantParams()
     worst = 0.0
     for sc in scenarios.SCENARIOS.values():
-        dist = sc.disturbances(0, p.vehicle)[list(plant.DISTURBANCES)].to_numpy()
+        dist = sc.disturbances(0, p.vehicle)[list(vocabulary.DISTURBANCES)].to_numpy()
         x = sc.initial_state(0)[None, :]
         u = np.array([[0.7, 0.6, 0.5, 0.3, 0.3]])
         for k in range(len(dist) - 1):
@@ -74,6 +74,6 @@ def test_balance_check_detects_a_broken_step():
 
 def test_episode_frame_is_finite_for_all_scenarios():
     for sc in scenarios.SCENARIOS.values():
-        frame, m = episode.run_episode(sc, episode.ConstantController([1.0, 1.0, 1.0, 1.0, 0.5]), seed=3)
+        frame, m = episode.run_episode(sc, control.ConstantController([1.0, 1.0, 1.0, 1.0, 0.5]), seed=3)
         assert np.isfinite(frame.select_dtypes("number").to_numpy()).all(), sc.key
         assert all(np.isfinite(v) for v in m.values())

@@ -4,8 +4,10 @@ matches the converged reference within 0.10 degC RMSE on every scenario's batter
 import numpy as np
 import pytest
 
-from openev import episode, reference_battery as rb, scenarios
+from openev import control, episode, scenarios
+from openev.experiments import cases
 from openev.params import PlantParams
+from openev.validation import battery_reference as rb
 
 CLAIM = "N-node battery reference converged; two-state vs converged reference RMSE <= 0.10 degC"
 TOL_RMSE_K = 0.10
@@ -14,7 +16,7 @@ P = PlantParams()
 
 @pytest.fixture(scope="module")
 def loads():
-    return {k: rb.scenario_load(sc, 0, P) for k, sc in scenarios.SCENARIOS.items()}
+    return {k: cases.battery_load(sc, 0, P) for k, sc in scenarios.SCENARIOS.items()}
 
 
 def test_reference_is_converged_in_space_and_time(gate, loads):
@@ -41,7 +43,7 @@ def test_two_state_matches_converged_reference(gate, loads):
 def test_two_state_replay_equals_the_plant():
     """The stand-alone two-state battery is the plant's battery, bit for bit."""
     sc = scenarios.get("E")
-    frame, _ = episode.run_episode(sc, episode.ConstantController(rb.VALIDATION_U), seed=1)
+    frame, _ = episode.run_episode(sc, control.ConstantController(cases.BATTERY_U), seed=1)
     inp = {k: v[:-1] for k, v in rb.battery_inputs(frame, P).items()}
     two = rb.simulate_two_state(inp, frame.t_core_K.iloc[0], P)
     np.testing.assert_allclose(two[:, 0], frame.t_core_K, rtol=0, atol=1e-9)
@@ -56,7 +58,7 @@ def test_reference_steady_state_matches_slab_theory():
            "q_req_W": np.zeros(n), "cooling": np.ones(n, bool), "p_pump_W": np.zeros(n)}
     ref = rb.simulate_n_node(inp, 298.15, P, 64, dt_s=20.0)  # 300 000 s, ~14 time constants
     layers, surf = ref[-1, :-1], ref[-1, -1]
-    from openev import battery
+    from openev.physics import battery
 
     q = 30.0**2 * float(battery.r0(layers, P.battery).mean())
     assert layers.mean() - surf == pytest.approx(q / P.battery.g_cs_W_K, rel=2e-3)

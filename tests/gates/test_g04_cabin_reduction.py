@@ -4,8 +4,8 @@ identified the same way, and its parameters are the reduction of the reference."
 
 import pytest
 
-from openev import reference_cabin as rc
 from openev.params import PlantParams, table
+from openev.validation import cabin_reference as rc
 
 CLAIM = "two-node vs converged 8-node cabin RMSE <= 0.70 degC and >= 80 % below one-node"
 TOL_RMSE_K, MIN_GAIN, TOL_CONV_K = 0.70, 0.80, 0.01
@@ -55,4 +55,4 @@ def test_plant_cabin_parameters_are_the_reduction(gate, cases):
               "<= 1 % (rounding)", w <= 0.01 and inside)
     assert ok, ident
     assert (sources == "reduced").all()
-    assert P.cabin.c_air_J_K == rc.C_AIR_J_K and P.cabin.c_trim_J_K == rc.C_SURF_J_K
+    assert P.cabin.c_air_J_K == P.reference.cab_c_air_J_K and P.cabin.c_trim_J_K == P.reference.cab_c_surf_J_K

@@ -4,7 +4,7 @@ and within 2.5 degC when a whole season is held out."""
 
 import pytest
 
-from openev import bmw
+from openev.validation import bmw
 
 CLAIM = "BMS held out by trip: RMSE <= 2.0 degC and >= 40 % below persistence; by season <= 2.5 degC"
 TOL_TRIP_K, MIN_GAIN, TOL_SEASON_K = 2.0, 0.40, 2.5

@@ -3,10 +3,9 @@ outputs; the two-node cabin re-identified on one day is within 0.20 degC RMSE of
 that day and 0.50 degC on a held-out day, every identified parameter inside its bounds."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
-from openev import energyplus as ep
+from openev.validation import energyplus as ep
 
 CLAIM = "EnergyPlus re-run reproduces stored outputs; re-identified two-node <= 0.20 degC (id day), <= 0.50 (held out)"
 TOL_ID_K, TOL_VAL_K = 0.20, 0.50

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from openev import comfort
+from openev.physics import comfort
 from openev.units import c_to_k
 
 CLAIM = "PMV/PPD match ISO 7730 reference values (+-0.1 PMV, +-1 % PPD)"

@@ -2,10 +2,10 @@
 SOC rollouts obey the nominal conservation laws exactly (<= 1e-9 relative) and its 40-step
 rollout RMSE beats black-box and Koopman on every observed state."""
 
-import numpy as np
 import pytest
 
-from openev import plant, surrogate_train as st
+from openev import models, vocabulary
+from openev.models import training as st
 from openev.params import PlantParams
 
 CLAIM = "Sci-ML exact on CO2/SOC and better than black-box and Koopman on every state (OOD, 40 steps)"
@@ -15,10 +15,11 @@ P = PlantParams()
 
 @pytest.fixture(scope="module")
 def scores():
-    models = st.load_all(P)  # the committed weights, sha256-checked
-    sets = {"train": st.generate("id", st.N_TRAIN_TRAJ, st.N_STEPS, st.SEED, P), "test_id": st.generate("id", 8, 40, st.SEED + 2, P),
+    predictors = models.load_all(P)  # the committed weights, sha256-checked
+    sets = {"train": st.generate("id", st.N_TRAIN_TRAJ, st.N_STEPS, st.SEED, P),
+            "test_id": st.generate("id", 8, 40, st.SEED + 2, P),
             "test_ood": st.generate("ood", 64, st.N_STEPS, st.SEED + 3, P)}
-    ev = st.evaluate({k: models[k] for k in ("blackbox", "koopman", "sciml")}, sets, P)
+    ev = st.evaluate({k: predictors[k] for k in ("blackbox", "koopman", "sciml")}, sets, P)
     return ev[ev.split == "ood"].set_index("model")
 
 
@@ -32,7 +33,7 @@ def test_sciml_is_exact_on_the_conserved_quantities(gate, scores):
 
 
 def test_sciml_beats_blackbox_and_koopman_on_every_state(gate, scores):
-    cols = [f"rmse_{n}" for n in plant.OBSERVED]
+    cols = [f"rmse_{n}" for n in vocabulary.OBSERVED]
     margins = {c: min(scores.loc[m, c] for m in ("blackbox", "koopman")) / max(scores.loc["sciml", c], 1e-300)
                for c in cols}
     worst = min(margins, key=margins.get)

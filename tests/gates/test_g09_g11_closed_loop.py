@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from openev import experiments as ex, metrics
+from openev import experiments as ex
+from openev import metrics
 
 CLAIM9 = "shielded Sci-ML MPC beats rule-based in all 30 scenario x metric means (Python plant)"
 CLAIM10 = "all 30 comparisons: Holm-corrected Wilcoxon p < 0.01 and rank-biserial = 1.0 (15 seeds)"
@@ -52,9 +53,7 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
 
 
 def test_g11_gains_stay_positive_under_perturbation(gate):
-    sens = ex.load("sensitivity")
-    g = ex.gains(sens, by=("variant", "scenario"))
-    means = g.groupby(["variant", "scenario", "metric"]).gain_pct.mean().reset_index()
+    means = ex.sensitivity_cells(ex.load("sensitivity")).reset_index()
     n_pos = int((means.gain_pct > 0).sum())
     w = means.loc[means.gain_pct.idxmin()]
     ok = gate("G11", "variant x scenario x metric gains that stay positive", CLAIM11,

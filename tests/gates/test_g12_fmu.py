@@ -4,9 +4,10 @@ shielded Sci-ML MPC over the rule-based controller are positive."""
 
 import numpy as np
 import pandas as pd
-import pytest
 
-from openev import controllers, episode, fmu, paths, scenarios
+from openev import control, episode, fmu, paths, scenarios
+from openev.experiments import cases
+from openev.fmu import build
 from openev.params import PlantParams
 
 CLAIM = "the FMU passes FMPy validation; on the FMU plant all six scenarios run and all 30 gains are positive"
@@ -16,8 +17,8 @@ TOL_CO2_PPM = 1.0  # RK4 (FMU) vs explicit Euler (plant) on the same CO2 balance
 
 
 def test_fmu_builds_reproducibly_and_validates(gate, tmp_path):
-    a = fmu.build(tmp_path / "a", verbose=False)
-    b = fmu.build(tmp_path / "b", verbose=False)
+    a = build.build(tmp_path / "a", verbose=False)
+    b = build.build(tmp_path / "b", verbose=False)
     problems = fmu.validate(a)
     same = fmu.sha256(a) == fmu.sha256(b)
     ok = gate("G12", "fmpy validate problems; two builds byte-identical", CLAIM,
@@ -27,7 +28,7 @@ def test_fmu_builds_reproducibly_and_validates(gate, tmp_path):
 
 
 def test_fmu_agrees_with_the_python_references_open_loop(gate):
-    xc = fmu.cross_check(P).set_index("check")
+    xc = cases.fmu_cross_check(P).set_index("check")
     cab = xc.loc["cabin air vs 8-node reference", "rmse"]
     bat = xc.loc["pack temperature vs two-state plant", "rmse"]
     co2 = xc.loc["CO2 vs plant", "max_abs"]
@@ -42,7 +43,7 @@ def test_every_scenario_runs_on_the_fmu(gate):
     for key, sc in scenarios.SCENARIOS.items():
         plant_fmu = fmu.FMUPlant(P)
         try:
-            frame, k = episode.run_episode(sc, controllers.RuleBased(), 0, plant_model=plant_fmu, params=P)
+            frame, k = episode.run_episode(sc, control.RuleBased(), 0, plant_model=plant_fmu, params=P)
         finally:
             plant_fmu.close()
         if np.isfinite(frame.select_dtypes("number").to_numpy()).all() and len(frame) == sc.duration_s + 1:

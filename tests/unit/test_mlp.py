@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from openev.mlp import MLP, Scaler, train
+from openev.models.mlp import MLP, Scaler, train
 
 
 def test_analytic_gradients_match_finite_differences():
@@ -52,7 +52,7 @@ def test_bad_input_is_refused():
 
 
 def test_structured_sciml_loss_gradients_match_finite_differences():
-    from openev.surrogate_train import sciml_head
+    from openev.models.training import sciml_head
 
     rng = np.random.default_rng(4)
     net = MLP((5, 6, 6), seed=2, skip=True)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from openev import battery, heatpump, roadload
 from openev.params import BatteryParams, HeatPumpParams, VehicleParams
+from openev.physics import battery, heatpump, roadload
 
 V = VehicleParams()
 B = BatteryParams()
@@ -54,7 +54,7 @@ def test_current_solves_thevenin_exactly(p_load):
 def test_cold_pack_is_derated_and_current_stays_real():
     v = battery.ocv(0.9, B)
     r = battery.r0(248.15, B)  # -25 degC
-    p_max = battery.deliverable_power(v, r, B.i_max_A)
+    p_max = battery.deliverable_power(v, r, B)
     i_cap = min(400.0, 0.45 * v / r)
     assert p_max == pytest.approx(v * i_cap - r * i_cap**2)
     assert np.isfinite(battery.current(p_max, v, r))

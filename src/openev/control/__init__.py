@@ -1,0 +1,26 @@
+"""Controllers: a production-like rule-based baseline, a shielded CEM-MPC, and the forecaster.
+
+Every controller implements :class:`openev.vocabulary.Controller` (``act(observation,
+forecast) -> u``, optional ``reset(scenario, seed)``); a controller that also has
+``step_info()`` returns a dict of scalars per control step, which the episode writes into
+its frame (the MPC logs its shield interventions and cost this way).
+
+=================  ==============================================================
+``rule_based``     :class:`RuleBased`, rules R1-R6 (its module docstring)
+``forecast``       :class:`Forecaster`, the disturbance preview every MPC shares
+``cost``           :class:`CostWeights` and :func:`stage_cost`, the MPC's objective J
+``shield``         :class:`Shield`, the auditable guards G1-G3
+``mpc``            :class:`CEMMPC` over any prediction model, :class:`MPCConfig`
+``open_loop``      :class:`ConstantController`
+=================  ==============================================================
+"""
+
+from .cost import CostWeights, stage_cost
+from .forecast import Forecaster
+from .mpc import CEMMPC, MPCConfig, fresh_flow_floor, structured_proposals
+from .open_loop import ConstantController
+from .rule_based import RuleBased, RuleBasedConfig
+from .shield import Shield, ShieldConfig
+
+__all__ = ["CEMMPC", "ConstantController", "CostWeights", "Forecaster", "MPCConfig", "RuleBased", "RuleBasedConfig",
+           "Shield", "ShieldConfig", "fresh_flow_floor", "stage_cost", "structured_proposals"]

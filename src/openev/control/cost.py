@@ -1,0 +1,89 @@
+"""The MPC's multi-objective stage cost J and its weights."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import PlantParams
+from ..physics import air, battery, comfort, heatpump
+from ..units import J_PER_KWH, c_to_k
+from ..vocabulary import CONTROL_DT_S, N_U, Observation
+
+PMV_STRIDE = 2  # the MPC cost evaluates PMV on every PMV_STRIDE-th horizon step
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    """Weights of the MPC cost J (overview eq. for J), per control step.
+
+    ``energy``   per kWh of HVAC electricity
+    ``t_batt``   per K^2 above ``t_batt_soft_K``; ``t_batt_cold`` per K^2 below
+                 ``t_batt_soft_min_K`` (a cold pack only limits power; a hot one ages)
+    ``grad``     per K of core-to-surface gradient (the benchmark's gradient metric) plus
+                 ``grad_viol`` per K^2 above ``grad_soft_K``
+    ``soh``      per unit of Arrhenius aging severity of the core temperature (1 at 25 degC;
+                 the C-rate factor is left out: the controller cannot change the current)
+    ``pmv``      per PMV^2 (the comfort RMSE; PMV not clipped to the scale) plus ``pmv_viol``
+                 per PMV^2 outside the band
+    ``co2``      per unit of rebreathed fraction (the health dose) plus ``co2_viol`` per
+                 (100 ppm)^2 above ``co2_soft_ppm`` (keeps the peak down)
+    ``move``     per ||u_k - u_{k-1}||^2
+
+    The values were chosen on development seeds 100-104, disjoint from the evaluation seeds
+    0-14 (:data:`openev.experiments.DESIGN_STEPS` records the selection, ``make design`` reruns
+    it into ``results/tables/tab10c_mpc_design``).
+    """
+
+    energy: float = 800.0
+    t_batt: float = 10.0
+    t_batt_soft_K: float = c_to_k(35.0).item()
+    t_batt_soft_min_K: float = c_to_k(5.0).item()
+    t_batt_cold: float = 0.5
+    grad: float = 80.0  # 20 before the design step grad_80 (experiments.DESIGN_STEPS)
+    grad_viol: float = 20.0
+    grad_soft_K: float = 1.0
+    soh: float = 0.2
+    pmv: float = 5.0
+    pmv_viol: float = 60.0
+    co2: float = 100.0
+    co2_viol: float = 2.0
+    co2_soft_ppm: float = 750.0
+    move: float = 0.2
+
+
+def cost_params(p: PlantParams) -> tuple:
+    """The parameters :func:`stage_cost` reads (members of one :meth:`CEMMPC.act_batch` share them)."""
+    return p.battery, p.heat_pump, p.comfort, p.air, p.guards.pmv_band
+
+
+def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarray:
+    """Cost J of each candidate: states ``xs[N, H+1, 6]``, commands ``us[N, H, 5]``, previous
+    command ``u_prev[5]`` or ``[N, 5]``, forecast ``d[H, 4]`` or ``[N, H, 4]``."""
+    p, s = obs.params, obs.scenario
+    b = p.battery
+    x = xs[:, 1:]
+    cooling = heatpump.is_cooling(d[..., 1], p.heat_pump)
+    p_comp, p_blow, p_pump = heatpump.electrical_power_W(us[..., 0], us[..., 1], us[..., 2], cooling, p.heat_pump)
+    e_kwh = (p_comp + p_blow + p_pump) * CONTROL_DT_S / J_PER_KWH
+    t_batt = battery.mean_temperature(x[..., 1], x[..., 2], b)
+    grad = np.abs(x[..., 1] - x[..., 2])
+    j = w.energy * e_kwh
+    j += w.t_batt * np.maximum(t_batt - w.t_batt_soft_K, 0.0) ** 2
+    j += w.t_batt_cold * np.maximum(w.t_batt_soft_min_K - t_batt, 0.0) ** 2
+    j += w.grad * grad + w.grad_viol * np.maximum(grad - w.grad_soft_K, 0.0) ** 2
+    j += w.soh * battery.aging_severity(x[..., 1], 0.0, b)
+    # PMV on every other step (the cabin moves little in 10 s; PMV is the costliest term),
+    # unclipped: beyond the +-3 ends of the scale it keeps growing, so a hot-soaked cabin
+    # still shows the planner which way is better
+    xc, uc = x[:, PMV_STRIDE - 1::PMV_STRIDE], us[:, PMV_STRIDE - 1::PMV_STRIDE]
+    t_rad, v = comfort.cabin_comfort_inputs(xc[..., 3], xc[..., 4], uc[..., 1], p.comfort)
+    pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, s.rh_pct, s.met, s.clo)[0]
+    j_pmv = PMV_STRIDE * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
+    j += w.co2 * air.rebreathed_fraction(x[..., 5], p.air)
+    j += w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
+    u0 = np.broadcast_to(np.asarray(u_prev, dtype=float).reshape(-1, 1, N_U), (len(us), 1, N_U))
+    du = np.diff(np.concatenate([u0, us], axis=1), axis=1)
+    j += w.move * (du ** 2).sum(axis=2)
+    return j.sum(axis=1) + j_pmv.sum(axis=1)

@@ -1,0 +1,101 @@
+"""The production-like rule-based baseline (no preview), rule by rule.
+
+R1  Mode: cooling at and above the plant's switch ambient (15 degC), heating below (the HVAC
+    ECU's valve logic; the controller only commands magnitudes).
+R2  Cabin: a PI thermostat on the cabin-air error to the setpoint (cooling: T - T_set,
+    heating: T_set - T) gives a demand d_cab in [0, 1] (gain 0.25 /K, integral time 300 s,
+    anti-windup by clamping).
+R3  Blower: staged on the demand, u_blow = 0.25 + 0.75 d_cab (full blower in pull-down).
+R4  Battery: hysteresis on the pack temperature.  Cooling on above 35 degC, off below
+    32 degC; heating on below 5 degC, off above 10 degC.  Pump 1.0 while conditioning, 0.3
+    otherwise (circulation keeps the cell gradient down).
+R5  Shared capacity, fixed priority: the battery share is 0.3 when the pack asks for
+    conditioning and 0.7 (battery first) above the 38 degC guard; 0 otherwise.  The
+    compressor runs at max(d_cab, 0.6 while the pack is conditioned).
+R6  Fresh air: a fixed minimum of 20 %, raised to 70 % by a CO2 trigger above 1100 ppm until
+    CO2 falls below 900 ppm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..physics import heatpump
+from ..units import c_to_k
+from ..vocabulary import CONTROL_DT_S, Observation
+
+
+@dataclass
+class RuleBasedConfig:
+    """Gains, thresholds and floors of rules R1-R6 (module docstring)."""
+
+    kp_per_K: float = 0.25
+    ti_s: float = 300.0
+    blow_min: float = 0.25
+    batt_cool_on_K: float = c_to_k(35.0).item()
+    batt_cool_off_K: float = c_to_k(32.0).item()
+    batt_heat_on_K: float = c_to_k(5.0).item()
+    batt_heat_off_K: float = c_to_k(10.0).item()
+    pump_idle: float = 0.3
+    share_batt: float = 0.3
+    share_batt_first: float = 0.7
+    comp_batt: float = 0.6
+    fresh_min: float = 0.2
+    fresh_co2: float = 0.7
+    co2_on_ppm: float = 1100.0
+    co2_off_ppm: float = 900.0
+
+
+class RuleBased:
+    """The production-like baseline (rules R1-R6 of the module docstring)."""
+
+    name = "rule_based"
+
+    def __init__(self, config: RuleBasedConfig | None = None):
+        self.cfg = config or RuleBasedConfig()
+        self.reset()
+
+    def reset(self, scenario=None, seed=None):
+        self.integral = 0.0
+        self.batt_on = False
+        self.co2_on = False
+
+    def act(self, obs: Observation, forecast=None) -> np.ndarray:
+        c, p = self.cfg, obs.params
+        t_batt, t_cab, co2 = obs.t_batt_K, obs.t_cab_K, obs.co2_ppm
+        cooling = bool(heatpump.is_cooling(obs.t_amb_K, p.heat_pump))
+        err = (t_cab - obs.scenario.t_set_K) if cooling else (obs.scenario.t_set_K - t_cab)
+        # R2: PI with clamping anti-windup
+        raw = c.kp_per_K * (err + self.integral / c.ti_s)
+        if 0.0 < raw < 1.0 or (raw >= 1.0 and err < 0) or (raw <= 0.0 and err > 0):
+            self.integral += err * CONTROL_DT_S
+        d_cab = float(np.clip(c.kp_per_K * (err + self.integral / c.ti_s), 0.0, 1.0))
+        # R4: battery hysteresis
+        if cooling:
+            if t_batt > c.batt_cool_on_K:
+                self.batt_on = True
+            elif t_batt < c.batt_cool_off_K:
+                self.batt_on = False
+        else:
+            if t_batt < c.batt_heat_on_K:
+                self.batt_on = True
+            elif t_batt > c.batt_heat_off_K:
+                self.batt_on = False
+        # R5: fixed priority for the shared capacity
+        if self.batt_on:
+            first = cooling and t_batt >= p.guards.t_batt_guard_K
+            s_batt = c.share_batt_first if first else c.share_batt
+            u_comp = max(d_cab, c.comp_batt)
+            u_pump = 1.0
+        else:
+            s_batt, u_comp, u_pump = 0.0, d_cab, c.pump_idle
+        # R6: fresh air with a CO2 trigger
+        if co2 > c.co2_on_ppm:
+            self.co2_on = True
+        elif co2 < c.co2_off_ppm:
+            self.co2_on = False
+        f_fresh = c.fresh_co2 if self.co2_on else c.fresh_min
+        u_blow = c.blow_min + (1.0 - c.blow_min) * d_cab  # R3
+        return np.array([u_comp, u_blow, u_pump, f_fresh, s_batt])

@@ -1,0 +1,77 @@
+"""The auditable safety shield applied to every proposed MPC command."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..physics import heatpump
+from ..vocabulary import Observation
+
+
+@dataclass(frozen=True)
+class ShieldConfig:
+    """State-triggered guards applied to every proposed command (thresholds in GuardParams)."""
+
+    fresh_min_guard: float = 0.6  # G1: fresh-air fraction above the CO2 guard
+    blow_min_guard: float = 0.4
+    comp_min_batt: float = 0.6  # G3: pack above its guard: compressor, pump and share floors
+    share_min_batt: float = 0.5
+    share_min_batt_cold: float = 0.3
+    share_min_batt_cold_late: float = 0.5  # G3 in the last comfort_lead_s of the allowance, pack still too cold
+    comfort_margin_K: float = 2.0  # G2: within this of a hard cabin limit (one control step of headroom)
+    comp_min_comfort: float = 0.9
+    blow_min_comfort: float = 0.6
+    share_max_comfort: float = 0.5  # G2 caps the battery share unless G3 fires
+    fresh_max_comfort: float = 0.3
+    comfort_lead_s: float = 300.0  # G2 acts this long before the pull-down allowance ends
+
+
+class Shield:
+    """Auditable guards; :meth:`apply` returns the safe command and a bitmask of guards fired.
+
+    G1 CO2      CO2 >= guard: fresh air >= 0.6 and blower >= 0.4
+    G2 comfort  from 300 s before the end of the pull-down allowance (so that the cabin is
+                inside its limits when they start to count), cabin within 2 K of a hard limit on the wrong
+                side: compressor >= 0.9, blower >= 0.6, fresh air <= 0.3 (unless G1 fires)
+                and the battery share capped at 0.5 (unless G3 fires)
+    G3 pack     pack >= guard in cooling: compressor >= 0.6, pump = 1, battery share >= 0.5;
+                pack <= its low limit in heating: compressor >= 0.6, pump = 1, share >= 0.3, and
+                from 300 s before the end of the pull-down allowance (when the low limit starts
+                to count) full compressor and share >= 0.5, so that the pack is above the limit in time
+    """
+
+    BITS = {"co2": 1, "comfort": 2, "pack": 4}
+
+    def __init__(self, config: ShieldConfig | None = None):
+        self.cfg = config or ShieldConfig()
+
+    def apply(self, u: np.ndarray, obs: Observation) -> tuple[np.ndarray, int]:
+        c, g = self.cfg, obs.params.guards
+        u = np.array(u, dtype=float)
+        t_batt, t_cab, co2 = obs.t_batt_K, obs.t_cab_K, obs.co2_ppm
+        cooling = bool(heatpump.is_cooling(obs.t_amb_K, obs.params.heat_pump))
+        fired = 0
+        if co2 >= g.co2_guard_ppm:
+            u[3] = max(u[3], c.fresh_min_guard)
+            u[1] = max(u[1], c.blow_min_guard)
+            fired |= self.BITS["co2"]
+        pack = (cooling and t_batt >= g.t_batt_guard_K) or (not cooling and t_batt <= g.t_batt_min_K)
+        if obs.time_s >= g.pulldown_s - c.comfort_lead_s and ((cooling and t_cab >= g.t_cab_max_K - c.comfort_margin_K)
+                                          or (not cooling and t_cab <= g.t_cab_min_K + c.comfort_margin_K)):
+            u[0] = max(u[0], c.comp_min_comfort)
+            u[1] = max(u[1], c.blow_min_comfort)
+            if not fired & self.BITS["co2"]:
+                u[3] = min(u[3], c.fresh_max_comfort)
+            if not pack:
+                u[4] = min(u[4], c.share_max_comfort)
+            fired |= self.BITS["comfort"]
+        if pack:
+            late_cold = not cooling and obs.time_s >= g.pulldown_s - c.comfort_lead_s
+            u[0] = 1.0 if late_cold else max(u[0], c.comp_min_batt)
+            u[2] = 1.0
+            u[4] = max(u[4], c.share_min_batt if cooling else
+                       (c.share_min_batt_cold_late if late_cold else c.share_min_batt_cold))
+            fired |= self.BITS["pack"]
+        return np.clip(u, 0.0, 1.0), fired

@@ -1,0 +1,96 @@
+"""The run engine: every closed-loop experiment of the paper as cached, parallel runs.
+
+A :class:`Run` is (experiment, scenario, controller, prediction model, parameter variant,
+seed).  :func:`execute` runs one and returns its KPIs; :func:`run_all` runs a list with
+joblib, skipping every run whose result is already in the cache.  The cache key hashes the
+run, every source file of the package, the data manifest, the lock and the trained
+weights' manifest (:func:`openev.experiments.cache.code_version`).
+
+=============  ==================================================================
+``plan``       runs, variants, seeds and the MPC's design history (:data:`DESIGN_STEPS`)
+``cache``      content keys and atomic cache writes
+``runner``     executing runs (lock-step batches, joblib), writing ``results/runs/``
+``analysis``   paired gains and statistics of committed runs
+``cases``      the validation cases that need episodes (battery loads, FMU cross-check)
+=============  ==================================================================  Entries are written atomically (a
+temporary file renamed into place): an interrupted sweep resumes where it stopped and never
+leaves a partial entry.
+
+Parallelism goes through joblib alone (``JOBS=N``, default all cores; one BLAS thread per
+worker).  Each run is a pure function of its key, so results are bit-identical for any
+number of workers.  MPC runs of one scenario, prediction model and design are decided in
+lock-step batches (:func:`batches`: one batched rollout per CEM iteration for up to
+:data:`MAX_BATCH` seeds or variants); a run's result does not depend on its batch.  To run
+a sweep on a cluster, register joblib's Dask or Ray backend and wrap the call, with no
+change to this package::
+
+    from dask.distributed import Client; import joblib
+    client = Client("tcp://scheduler:8786")
+    with joblib.parallel_config(backend="dask"):
+        experiments.run_all(experiments.plan("main"))
+
+(``ray.util.joblib.register_ray()`` then ``backend="ray"`` likewise.)
+
+Experiments
+-----------
+``main``         shielded Sci-ML MPC and rule-based, six scenarios x 15 seeds, paired by seed
+``ablation``     the same MPC with each of the five prediction models, six scenarios x 3 seeds
+``sensitivity``  +-20 % one at a time on the plant parameters that matter and on the shield's
+                 guard margins, controllers designed on the nominal set, six scenarios x 1 seed
+``design``       how the MPC was chosen, on development seeds 100-104 (disjoint from the
+                 evaluation seeds): each step of :data:`DESIGN_STEPS` adds one design choice,
+                 variant ``design:<step>``; not part of ``make reproduce`` (``make design``)
+``design_check`` the last three design steps under every +-20 % variant of ``sensitivity`` on
+                 development seed 100 (variant ``design:<step>@<variant>``): the robustness
+                 check made before the evaluation runs; also ``make design``
+``heldout``      the cell that prompted the last design step (the long mixed trip D), on
+                 seeds 200-229 that no design step saw: rule-based, the paper's MPC and the
+                 design before the last step (``design:heat_floor``, also on the evaluation
+                 seeds, where it was first run)
+"""
+
+from .analysis import gains, sensitivity_cells, statistics
+from .cache import cache_dir, code_version
+from .plan import (
+                   ABLATION_SEEDS,
+                   DESIGN_CHECK_SEEDS,
+                   DESIGN_CHECK_STEPS,
+                   DESIGN_SEEDS,
+                   DESIGN_STEPS,
+                   FACTORS,
+                   FIRST_WEIGHTS,
+                   HELDOUT_PRIOR,
+                   HELDOUT_SCENARIO,
+                   HELDOUT_SEEDS,
+                   MAIN_SEEDS,
+                   MODELS,
+                   SENSITIVITY_GUARDS,
+                   SENSITIVITY_PARAMS,
+                   SENSITIVITY_SEEDS,
+                   SENSITIVITY_VARIANTS,
+                   Run,
+                   parameter_value,
+                   plan,
+                   split_variant,
+                   variant_params,
+)
+from .runner import (
+                   MAX_BATCH,
+                   RUNS_DIR,
+                   batches,
+                   execute,
+                   execute_batch,
+                   load,
+                   make_controller,
+                   reproduce,
+                   run_all,
+                   tidy,
+                   write,
+)
+
+__all__ = ["ABLATION_SEEDS", "DESIGN_CHECK_SEEDS", "DESIGN_CHECK_STEPS", "DESIGN_SEEDS", "DESIGN_STEPS", "FACTORS",
+           "FIRST_WEIGHTS", "HELDOUT_PRIOR", "HELDOUT_SCENARIO", "HELDOUT_SEEDS", "MAIN_SEEDS", "MAX_BATCH",
+           "MODELS", "RUNS_DIR", "Run", "SENSITIVITY_GUARDS", "SENSITIVITY_PARAMS", "SENSITIVITY_SEEDS",
+           "SENSITIVITY_VARIANTS", "batches", "cache_dir", "code_version", "execute", "execute_batch", "gains",
+           "load", "make_controller", "parameter_value", "plan", "reproduce", "run_all", "sensitivity_cells",
+           "split_variant", "statistics", "tidy", "variant_params", "write"]

@@ -1,0 +1,187 @@
+"""Running the experiments: cached, parallel, lock-step batches of closed-loop episodes.
+
+:func:`execute` runs one :class:`~openev.experiments.plan.Run` and returns its KPIs;
+:func:`run_all` runs a list with joblib, skipping every run whose result is already in the
+cache (:mod:`.cache`).  Entries are written atomically (a temporary file renamed into
+place): an interrupted sweep resumes where it stopped and never leaves a partial entry.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import asdict
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import control, episode, metrics, models, paths, scenarios
+from ..params import PlantParams
+from .cache import atomic_write, cached
+from .plan import DESIGN_STEPS, Run, plan, split_variant, variant_params
+
+RUNS_DIR = paths.RUNS
+
+
+@lru_cache(maxsize=1)
+def _models():
+    return models.load_all(PlantParams())  # the controllers are designed on the nominal set
+
+
+def make_controller(run: Run):
+    """The controller of a run: the rule-based baseline, or the CEM-MPC over the run's prediction model and design step."""
+    if run.controller == "rule_based":
+        return control.RuleBased()
+    if run.controller == "mpc":
+        models = _models()
+        if run.model not in models:
+            raise ValueError(f"unknown prediction model {run.model!r}; choose one of {list(models)}")
+        step = split_variant(run.variant)[0]
+        cfg = control.MPCConfig() if step is None else DESIGN_STEPS[step]
+        return control.CEMMPC(models[run.model], cfg)
+    raise ValueError(f"unknown controller {run.controller!r}; choose rule_based or mpc")
+
+
+def execute(run: Run, trajectory_dir: Path | None = None) -> dict:
+    """Run one episode; returns the run's fields, its KPIs and the shield's activity."""
+    return execute_batch([run], trajectory_dir)[0]
+
+
+def execute_batch(runs: list[Run], trajectory_dir: Path | None = None) -> list[dict]:
+    """Runs of one scenario in lock-step (:func:`openev.episode.run_episodes`).
+
+    MPC runs of one :func:`batches` group decide together (one batched rollout and cost per
+    CEM iteration); every run's result is bit-identical to its own :func:`execute`.
+    """
+    if len({r.scenario for r in runs}) != 1:
+        raise ValueError("execute_batch: the runs must share one scenario")
+    sc = scenarios.get(runs[0].scenario)
+    pp = [variant_params(r.variant) for r in runs]
+    ctrls = [make_controller(r) for r in runs]
+    fcs = [control.Forecaster(horizon=control.MPCConfig().horizon) for _ in runs]
+    done = episode.run_episodes(sc, ctrls, [r.seed for r in runs], params=[p for p, _ in pp],
+                                controller_params=[c for _, c in pp], forecasters=fcs)
+    out = []
+    for run, (frame, kpi) in zip(runs, done):
+        shield = frame["ctrl_shield"].fillna(0).to_numpy() if "ctrl_shield" in frame else np.zeros(len(frame))
+        out.append(asdict(run) | kpi | {"shield_pct": float(100.0 * np.mean(shield > 0)), "key": run.key()})
+        if trajectory_dir is not None:
+            atomic_write(Path(trajectory_dir) / f"{run.key()}.csv.gz", frame, kind="frame")
+    return out
+
+
+MAX_BATCH = 16  # MPC runs decided together (larger batches gain little and balance the workers worse)
+
+
+def batches(runs: list[Run], size: int = MAX_BATCH) -> list[list[Run]]:
+    """Split runs into :func:`execute_batch` tasks, the longest first.
+
+    MPC runs sharing an experiment, a scenario, a prediction model and an MPC design form a group (seeds and
+    parameter variants may differ), cut into near-equal chunks of at most ``size``; every
+    rule-based run is a task of its own (it costs a few per cent of an MPC run).
+    """
+    groups: dict[tuple, list[Run]] = {}
+    tasks = []
+    for r in runs:
+        if r.controller == "mpc":
+            design = split_variant(r.variant)[0] or ""
+            groups.setdefault((r.experiment, r.scenario, r.model, design), []).append(r)
+        else:
+            tasks.append([r])
+    for g in groups.values():
+        k = -(-len(g) // size)
+        cuts = np.cumsum([0] + [len(g) // k + (i < len(g) % k) for i in range(k)])
+        tasks += [g[a:b] for a, b in zip(cuts[:-1], cuts[1:])]
+    cost = lambda t: len(t) * (20.0 if t[0].controller == "mpc" else 1.0) * _duration(t[0].scenario)  # noqa: E731
+    return sorted(tasks, key=cost, reverse=True)
+
+
+@lru_cache(maxsize=None)
+def _duration(scenario: str) -> float:
+    return float(len(scenarios.get(scenario).disturbances(0, PlantParams().vehicle)))
+
+
+def _execute_and_store(runs: list[Run], root: Path) -> list[dict]:
+    """Worker task; ``root`` is the parent's cache folder (workers may outlive an environment change)."""
+    res = execute_batch(runs, Path(root) / "trajectories")
+    for run, r in zip(runs, res):
+        atomic_write(Path(root) / "runs" / f"{run.key()}.json", r)
+    return res
+
+
+def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True) -> pd.DataFrame:
+    """Execute the runs not yet cached (in parallel, in :func:`batches`) and return every run's result row."""
+    from joblib import Parallel, delayed, parallel_config
+
+    jobs = jobs or int(os.environ.get("JOBS", os.cpu_count() or 1))
+    results = {r: cached(r) for r in runs}
+    todo = [r for r, v in results.items() if v is None]
+    if todo:
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(runs), initial=len(runs) - len(todo), desc=f"{runs[0].experiment} runs",
+                       unit="run", dynamic_ncols=True)
+        # one BLAS thread per worker (loky's default backend; a cluster backend set by the
+        # caller through joblib.parallel_config is used as it is)
+        from joblib.parallel import get_active_backend
+
+        backend = get_active_backend()[0]
+        cfg = {} if type(backend).__name__ != "LokyBackend" else {"backend": "loky", "inner_max_num_threads": 1}
+        with parallel_config(**cfg):
+            gen = Parallel(n_jobs=jobs, return_as="generator_unordered")(
+                delayed(_execute_and_store)(t, paths.cache()) for t in batches(todo))
+            for res in gen:
+                for r in res:
+                    results[Run(**{k: r[k] for k in Run.__dataclass_fields__})] = r
+                if bar is not None:
+                    bar.update(len(res))
+        if bar is not None:
+            bar.close()
+    rows = [results[r] for r in runs]
+    return pd.DataFrame(rows)
+
+
+def tidy(df: pd.DataFrame) -> pd.DataFrame:
+    """Long format: one row per run and metric (what ``results/runs/*.csv`` hold)."""
+    ids = list(Run.__dataclass_fields__)
+    value_cols = list(metrics.ALL_METRICS) + ["shield_pct"]
+    long = df[ids + value_cols].melt(id_vars=ids, var_name="metric", value_name="value")
+    return long.sort_values(ids + ["metric"], kind="stable").reset_index(drop=True)
+
+
+def write(experiment: str, df: pd.DataFrame) -> Path:
+    """Write ``results/runs/<experiment>.csv`` (tidy); an unchanged file keeps its mtime."""
+    RUNS_DIR.mkdir(parents=True, exist_ok=True)
+    path = RUNS_DIR / f"{experiment}.csv"
+    text = tidy(df).to_csv(index=False, lineterminator="\n", float_format="%.10g")
+    if path.is_file() and path.read_text() == text:
+        return path  # unchanged: keep the mtime, so make does not rerun what depends on it
+    fd, tmp = tempfile.mkstemp(dir=RUNS_DIR, suffix=".tmp")
+    os.close(fd)
+    Path(tmp).write_text(text)
+    os.replace(tmp, path)
+    return path
+
+
+def load(experiment: str) -> pd.DataFrame:
+    """Wide table (one row per run) of a committed experiment."""
+    path = RUNS_DIR / f"{experiment}.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing: run `make reproduce` (or `openev reproduce`)")
+    long = pd.read_csv(path, keep_default_na=False, dtype={"model": str})
+    ids = list(Run.__dataclass_fields__)
+    wide = long.pivot_table(index=ids, columns="metric", values="value", aggfunc="first").reset_index()
+    wide.columns.name = None
+    return wide
+
+
+def reproduce(experiments=("main", "ablation", "sensitivity", "heldout"), jobs: int | None = None) -> dict[str, Path]:
+    """Run (or take from the cache) every experiment and write ``results/runs/<name>.csv``."""
+    out = {}
+    for e in experiments:
+        out[e] = write(e, run_all(plan(e), jobs))
+    return out

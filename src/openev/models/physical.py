@@ -1,0 +1,227 @@
+"""The physics prediction models: the plant's balances, fused over one control step.
+
+:class:`PhysicsModel` advances the six states over one control step by calling the
+balances of :mod:`openev.physics` (the same functions as :mod:`openev.plant`), with every
+term that depends only on the held commands and disturbances computed once per step (or
+once for a whole horizon in :meth:`PhysicsModel.rollout`).  Two closures are hooks:
+
+============  ===============================  =======================================
+model         COP (:meth:`~PhysicsModel.cop`)  approach limit (:meth:`~PhysicsModel.limit`)
+============  ===============================  =======================================
+``oracle``    the plant's COP law              the plant's smooth ``tanh`` saturation
+``nominal``   constant (affine per mode for    ideal: the request up to the limit
+              Sci-ML's prior)
+============  ===============================  =======================================
+
+``oracle`` takes ten 1 s Euler steps (the plant's; a unit test holds it equal to
+:func:`openev.plant.step` to 1e-12), ``nominal`` one 10 s step (the fastest time constant,
+the cabin air at full blower, is ~80 s, and Sci-ML's residual absorbs the discretisation
+error with the closure error).  In both the charge balance integrates the plant's ten 1 s
+currents, reconstructed by linear interpolation between the substep currents
+(:func:`charge_weights`; with one substep the current is held), and the CO2 balance,
+linear under held commands, is advanced by the closed form of the plant's ten Euler steps
+(:func:`openev.physics.air.co2_after_euler_steps`, exact to round-off).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import PlantParams
+from ..physics import air, battery, cabin, heatpump
+from ..vocabulary import CONTROL_DT_S, DT_S, N_D, N_U, N_X, SUBSTEPS
+from .base import broadcast
+
+NOMINAL_SUBSTEPS = 1  # Euler steps of the nominal model per control step
+COP_FLOOR = 0.5  # lowest effective cooling COP a fitted affine law may reach
+
+
+def charge_weights(substeps: int) -> np.ndarray:
+    """Weights ``w`` with ``sum_j I(j s) ~= sum_m w_m I_m`` over the plant's 1 s steps of a control step.
+
+    ``I_m`` are the currents at the substep starts ``m * dt``; between them the current is
+    interpolated linearly, and extrapolated over the last substep from the last two.
+    """
+    n, dt = int(substeps), CONTROL_DT_S / int(substeps)
+    w = np.zeros(n)
+    for j in range(SUBSTEPS):
+        t = j * DT_S
+        if n == 1:
+            w[0] += 1.0
+            continue
+        m = min(int(t // dt), n - 2)  # the segment (m, m + 1), the last one extended
+        a = (t - m * dt) / dt
+        w[m] += 1.0 - a
+        w[m + 1] += a
+    return w
+
+
+class PhysicsModel:
+    """The plant's balances over one control step of ``substeps`` Euler steps; closures are hooks.
+
+    Subclasses define :meth:`cop` and :meth:`limit`.
+    """
+
+    name = "physics"
+
+    def __init__(self, params: PlantParams | None = None, substeps: int = 1):
+        self.params = params or PlantParams()
+        self.substeps = int(substeps)
+        self.dt = CONTROL_DT_S / self.substeps
+        self._w_charge = charge_weights(self.substeps)
+
+    # ------------------------------------------------------------------ closures (hooks)
+    def cop(self, t_amb_K, cooling):
+        """Effective COP of the circuit [1]."""
+        raise NotImplementedError
+
+    @staticmethod
+    def limit(q_request_W, q_max_W):
+        """Heat delivered [W] against the approach-temperature limit."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ one step
+    def _hvac(self, u, d):
+        """Every term fixed by the held commands ``u[N, 5]`` and disturbances ``d[N, 4]``."""
+        p = self.params
+        hp, cab = p.heat_pump, p.cabin
+        cooling = heatpump.is_cooling(d[:, 1], hp)
+        p_comp, p_blow, p_pump = heatpump.electrical_power_W(u[:, 0], u[:, 1], u[:, 2], cooling, hp)
+        q_cab, q_bat = heatpump.split_request_W(self.cop(d[:, 1], cooling) * p_comp, u[:, 4], hp)
+        m_blow = heatpump.blower_flow_kg_s(u[:, 1], hp)
+        return {"q_cab": q_cab, "q_bat": q_bat, "cooling": cooling, "sign": heatpump.heat_sign(cooling),
+                "f_fresh": u[:, 3], "m_blow": m_blow, "u_pump": u[:, 2], "p_blow": p_blow, "p_pump": p_pump,
+                "p_demand": d[:, 0] + p.vehicle.p_aux_W + (p_comp + p_blow + p_pump),
+                "g_cs": battery.core_surface_conductance(u[:, 2], p.battery),
+                "m_fresh": cabin.outside_air_kg_s(u[:, 3], m_blow, cab)}
+
+    def _inputs(self, u, d):
+        """:meth:`_hvac` plus the other state-independent terms of a step, for any leading shape
+        ``[..., 5]``, ``[..., 4]`` (a rollout computes them for its whole horizon at once)."""
+        cab = self.params.cabin
+        lead = u.shape[:-1]
+        h = self._hvac(u.reshape(-1, N_U), d.reshape(-1, N_D))
+        h["q_sol"] = cabin.solar_gain_W(d[..., 2].ravel(), cab)
+        h["q_occ"] = cabin.occupant_heat_W(d[..., 3].ravel(), cab)
+        h["g_air"] = cabin.air_to_ambient_W_K(h["m_fresh"], cab)
+        h["t_amb"], h["n_occ"] = d[..., 1].ravel(), d[..., 3].ravel()
+        return {k: v.reshape(lead) for k, v in h.items()}
+
+    def _delivered(self, h, t_amb, t_air, t_surf):
+        """Cabin and battery HVAC heat [W] (signed) under the approach-temperature limits."""
+        hp = self.params.heat_pump
+        t_mix = heatpump.mixed_air_K(h["f_fresh"], t_amb, t_air)
+        q_cab_max = heatpump.supply_limit_W(h["m_blow"], t_mix, h["cooling"], hp, self.params.cabin.cp_air_J_kgK)
+        q_bat_max = heatpump.loop_limit_W(h["u_pump"], t_surf, h["cooling"], hp)
+        return h["sign"] * self.limit(h["q_cab"], q_cab_max), h["sign"] * self.limit(h["q_bat"], q_bat_max)
+
+    def _advance(self, x, h):
+        """One control step from ``x[B, 6]`` with the step's :meth:`_inputs` ``h``.
+
+        Returns the next state and the HVAC heats of the first substep (the directions of
+        Sci-ML's effective-COP factors).
+        """
+        p = self.params
+        b, cab = p.battery, p.cabin
+        t_amb = h["t_amb"]
+        soc0 = x[:, 0]
+        soc, t_core, t_surf, t_air, t_trim = (x[:, j].copy() for j in range(5))
+        dt = self.dt
+        charge = np.zeros(len(x))  # the plant's sum of 1 s currents, from the substep currents
+        for m in range(self.substeps):
+            pack = battery.pack_current(soc, t_core, h["p_demand"], b)
+            i = pack["i_A"]
+            q_cab, q_bat = self._delivered(h, t_amb, t_air, t_surf)
+            if m == 0:
+                q_first = (q_cab, q_bat)
+            charge += self._w_charge[m] * i
+            q_cs = h["g_cs"] * (t_core - t_surf)
+            soc = soc + dt * battery.soc_rate(i, b)
+            t_core_n = t_core + dt * battery.core_heat_W(pack["q_gen_W"], q_cs) / b.c_core_J_K
+            t_surf = t_surf + dt * battery.surface_heat_W(q_cs, q_bat, h["p_pump"], t_surf, t_amb,
+                                                          b.ha_W_K) / b.c_surf_J_K
+            t_air_n = t_air + dt * cabin.air_heat_W(t_air, t_trim, t_amb, q_cab, h["p_blow"], h["q_occ"], h["q_sol"],
+                                                    h["g_air"], cab.h_at_W_K, cab.beta_trim) / cab.c_air_J_K
+            t_trim = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, t_amb, h["q_sol"], cab.ua_trim_W_K, cab.h_at_W_K,
+                                                     cab.beta_trim) / cab.c_trim_J_K
+            t_core, t_air = t_core_n, t_air_n
+        out = np.empty_like(x)
+        out[:, 0] = np.clip(soc0 + DT_S * battery.soc_rate(charge, b), 0.0, 1.0)
+        out[:, 1], out[:, 2], out[:, 3], out[:, 4] = t_core, t_surf, t_air, t_trim
+        out[:, 5] = air.co2_after_euler_steps(x[:, 5], h["m_fresh"], h["n_occ"], SUBSTEPS, DT_S, cab, p.air)
+        return out, q_first
+
+    # ------------------------------------------------------------------ PredictionModel
+    def predict(self, x, u, d) -> np.ndarray:
+        """State one control step ahead, ``[B, 6]``."""
+        x, u, d = broadcast(x, u, d)
+        return self._advance(x, self._inputs(u, d))[0]
+
+    def predict_with_hvac(self, x, u, d):
+        """:meth:`predict` and the first substep's HVAC heats ``(q_cab_W, q_batt_W)``."""
+        return self._advance(x, self._inputs(u, d))
+
+    def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
+        """:func:`openev.models.rollout` with the state-independent terms computed once for the horizon."""
+        x = np.atleast_2d(np.asarray(x0, dtype=float))
+        pre = self._inputs(np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1))  # [H, B]
+        xs = np.empty((len(x), u_seq.shape[1] + 1, N_X))
+        xs[:, 0] = x
+        for k in range(u_seq.shape[1]):
+            x = self._advance(x, {n: v[k] for n, v in pre.items()})[0]
+            if bias is not None:
+                x += bias
+            xs[:, k + 1] = x
+        return xs
+
+    def closure_directions(self, x, u, d) -> np.ndarray:
+        """Temperature increments over one control step that the HVAC heat alone would cause,
+        ``[N, 4]`` on (t_core, t_surf, t_air, t_trim): the directions along which Sci-ML's
+        effective-COP factors act (zero on core and trim)."""
+        x, u, d = broadcast(x, u, d)
+        q_cab, q_bat = self._delivered(self._hvac(u, d), d[:, 1], x[:, 3], x[:, 2])
+        e = np.zeros((len(x), 4))
+        e[:, 1] = CONTROL_DT_S * q_bat / self.params.battery.c_surf_J_K
+        e[:, 2] = CONTROL_DT_S * q_cab / self.params.cabin.c_air_J_K
+        return e
+
+
+class Nominal(PhysicsModel):
+    """The plant's balances with the closures a designer starts from: a COP constant at its
+    reference per mode (or affine in ambient, ``cop_coeffs``: Sci-ML's fitted prior) and the
+    ideal approach limit; one 10 s Euler step by default."""
+
+    name = "nominal"
+
+    def __init__(self, params: PlantParams | None = None, substeps: int = NOMINAL_SUBSTEPS,
+                 cop_coeffs: tuple[float, float, float, float] | None = None):
+        super().__init__(params, substeps)
+        hp = self.params.heat_pump
+        # effective COP = a + b (T_amb - T_ref) per mode; the nominal model's is constant
+        self.cop_coeffs = tuple(float(c) for c in (cop_coeffs or (hp.cop_cool_ref, 0.0, hp.cop_heat_ref, 0.0)))
+
+    def cop(self, t_amb_K, cooling):
+        """Affine in ambient per mode, floored at :data:`COP_FLOOR` (cooling) and 1 (heating)."""
+        a_c, b_c, a_h, b_h = self.cop_coeffs
+        dt_amb = t_amb_K - self.params.heat_pump.t_cop_ref_K
+        return np.where(cooling, np.maximum(a_c + b_c * dt_amb, COP_FLOOR), np.maximum(a_h + b_h * dt_amb, 1.0))
+
+    @staticmethod
+    def limit(q_request_W, q_max_W):
+        return heatpump.ideal_limit(q_request_W, q_max_W)
+
+
+class Oracle(PhysicsModel):
+    """The true plant: its COP law, its ``tanh`` saturation and its ten 1 s Euler steps per control step."""
+
+    name = "oracle"
+
+    def __init__(self, params: PlantParams | None = None):
+        super().__init__(params, substeps=SUBSTEPS)
+
+    def cop(self, t_amb_K, cooling):
+        return heatpump.cop(t_amb_K, self.params.heat_pump)
+
+    @staticmethod
+    def limit(q_request_W, q_max_W):
+        return heatpump.saturate(q_request_W, q_max_W)

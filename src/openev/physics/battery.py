@@ -1,0 +1,241 @@
+"""Two-state (core/surface) battery pack: electrics, heat balance and Arrhenius aging.
+
+Every function is pure and vectorised over any leading batch shape; the heat-balance
+functions use only arithmetic operators, so Python floats stay floats (the scalar loops of
+the references and the fits call them too).  The paper's equations, one function each:
+
+=============================  ======================================================
+:func:`ocv`                    pack open-circuit voltage (linear in SOC)
+:func:`r0`                     Arrhenius ohmic resistance
+:func:`current_limit`          BMS current limit (I_max and the terminal-efficiency derating)
+:func:`current`                exact Thevenin current for a terminal power
+:func:`pack_current`           the pack's response to a power demand (demand above the limit unmet)
+:func:`soc_rate`               charge balance dSOC/dt
+:func:`core_heat_W`            core node: Joule heat less conduction to the surface
+:func:`surface_heat_W`         surface node: conduction + HVAC loop + pump heat - convection to ambient
+:func:`core_surface_conductance`  plate conductance rising with coolant flow
+:func:`mean_temperature`       the capacity-weighted pack temperature the BMS reports
+:func:`aging_severity`         comparative Arrhenius SOH-stress proxy
+=============================  ======================================================
+
+References
+----------
+lin2014: X. Lin et al., "A lumped-parameter electro-thermal model for cylindrical batteries",
+J. Power Sources 257 (2014) 1-11, doi:10.1016/j.jpowsour.2014.01.097 (two-state form).
+wang2011: J. Wang et al., "Cycle-life model for graphite-LiFePO4 cells", J. Power Sources
+196 (2011) 3942-3948, doi:10.1016/j.jpowsour.2010.11.134 (Arrhenius severity).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import BatteryParams
+from ..units import R_GAS_J_MOL_K, S_PER_H
+
+
+def ocv(soc, p: BatteryParams):
+    """Pack open-circuit voltage [V]: the linear cell OCV fitted to the BMW i3 logs, times ``n_series``.
+
+    Parameters
+    ----------
+    soc : array_like
+        State of charge [1].
+    p : BatteryParams
+
+    Returns
+    -------
+    numpy.ndarray
+        :math:`V_{oc} = n_s (V_0 + k\\,\\mathrm{SOC})` [V].
+    """
+    return p.n_series * (p.ocv_0_V + p.ocv_slope_V * np.asarray(soc, dtype=float))
+
+
+def r0(t_K, p: BatteryParams):
+    r"""Pack ohmic resistance [ohm] with Arrhenius temperature dependence.
+
+    Parameters
+    ----------
+    t_K : array_like
+        Cell (core) temperature [K].
+    p : BatteryParams
+
+    Notes
+    -----
+    .. math:: R_0(T) = R_{0,ref}\exp\left[\frac{E_R}{R}\left(\frac1T - \frac1{T_{ref}}\right)\right]
+    """
+    return p.r0_ref_ohm * np.exp(p.r0_ea_J_mol / R_GAS_J_MOL_K * (1.0 / np.asarray(t_K, float) - 1.0 / p.t_ref_K))
+
+
+def current_limit(v_oc, r, p: BatteryParams):
+    r"""Largest discharge current [A] the BMS allows: :math:`\min(I_{max},\ \phi V_{oc} / R_0)`.
+
+    Parameters
+    ----------
+    v_oc : array_like
+        Open-circuit voltage [V].
+    r : array_like
+        Ohmic resistance [ohm].
+    p : BatteryParams
+        ``i_max_A`` and ``bms_loss_frac_max`` (:math:`\phi`).
+
+    Notes
+    -----
+    The second term keeps the resistive loss :math:`R_0 I / V_{oc}` at most :math:`\phi`
+    (0.45: terminal efficiency above 55 %), the derating a BMS applies to a cold pack; with
+    :math:`\phi \le 0.5` it also keeps the current solution real.
+    """
+    return np.minimum(p.i_max_A, p.bms_loss_frac_max * v_oc / r)
+
+
+def current(p_load_W, v_oc, r):
+    r"""Pack current [A] (positive on discharge) delivering ``p_load_W`` at the terminals.
+
+    Parameters
+    ----------
+    p_load_W : array_like
+        Terminal power [W], at most :func:`deliverable_power`.
+    v_oc : array_like
+        Open-circuit voltage [V].
+    r : array_like
+        Ohmic resistance [ohm].
+
+    Notes
+    -----
+    The Thevenin pack :math:`V_{oc}I - R_0 I^2 = P` is solved for the physical root,
+    written in the cancellation-free form
+
+    .. math:: I = \frac{2P}{V_{oc} + \sqrt{V_{oc}^2 - 4R_0P}}.
+
+    The paper's :math:`I = P/V_{oc}` is its first-order expansion; the exact root makes the
+    chemical power :math:`V_{oc}I` equal load plus Joule heat, so energy closes exactly.
+    """
+    disc = v_oc * v_oc - 4.0 * r * p_load_W
+    return 2.0 * p_load_W / (v_oc + np.sqrt(np.maximum(disc, 0.0)))
+
+
+def deliverable_power(v_oc, r, p: BatteryParams):
+    """Largest terminal power [W]: the power at :func:`current_limit`.
+
+    Parameters
+    ----------
+    v_oc : array_like
+        Open-circuit voltage [V].
+    r : array_like
+        Ohmic resistance [ohm].
+    p : BatteryParams
+    """
+    i = current_limit(v_oc, r, p)
+    return v_oc * i - r * i * i
+
+
+def pack_current(soc, t_core_K, p_demand_W, p: BatteryParams):
+    """The pack's response to a terminal power demand.
+
+    Parameters
+    ----------
+    soc : array_like
+        State of charge [1].
+    t_core_K : array_like
+        Core temperature [K] (sets :func:`r0`).
+    p_demand_W : array_like
+        Terminal power asked for [W] (traction + auxiliaries + HVAC; negative on regeneration).
+    p : BatteryParams
+
+    Returns
+    -------
+    dict
+        ``v_oc_V``, ``r0_ohm``, ``p_load_W`` (the demand capped at :func:`deliverable_power`;
+        the rest goes unmet), ``i_A`` (:func:`current`) and ``q_gen_W`` (Joule heat
+        :math:`I^2 R_0`).
+    """
+    v_oc = ocv(soc, p)
+    r = r0(t_core_K, p)
+    p_load = np.minimum(p_demand_W, deliverable_power(v_oc, r, p))
+    i = current(p_load, v_oc, r)
+    return {"v_oc_V": v_oc, "r0_ohm": r, "p_load_W": p_load, "i_A": i, "q_gen_W": i * i * r}
+
+
+def soc_rate(i_A, p: BatteryParams):
+    r"""Charge balance :math:`\dot{\mathrm{SOC}} = -I / (3600\,C_{Ah})` [1/s].
+
+    Parameters
+    ----------
+    i_A : array_like
+        Pack current [A], positive on discharge.
+    p : BatteryParams
+    """
+    return -i_A / (S_PER_H * p.capacity_Ah)
+
+
+def core_surface_conductance(u_pump, p: BatteryParams):
+    """Core-to-surface conductance [W/K], rising with coolant flow over the plates.
+
+    Parameters
+    ----------
+    u_pump : array_like
+        Coolant pump command [1].
+    p : BatteryParams
+    """
+    return p.g_cs_W_K + p.g_cs_pump_W_K * np.asarray(u_pump, dtype=float)
+
+
+def core_heat_W(q_gen_W, q_cs_W):
+    r"""Net heat into the core node [W]: :math:`C_c \dot T_{core} = Q_{gen} - Q_{cs}`.
+
+    Parameters
+    ----------
+    q_gen_W : array_like
+        Joule heat [W].
+    q_cs_W : array_like
+        Conduction core -> surface, :math:`G_{cs}(T_{core} - T_{surf})` [W].
+    """
+    return q_gen_W - q_cs_W
+
+
+def surface_heat_W(q_cs_W, q_hvac_W, p_pump_W, t_surf_K, t_amb_K, ha_W_K):
+    r"""Net heat into the surface node [W].
+
+    .. math:: C_s \dot T_{surf} = Q_{cs} + Q^{hvac}_{batt} + P_{pump} - hA\,(T_{surf} - T_{amb})
+
+    Parameters
+    ----------
+    q_cs_W : array_like
+        Conduction core -> surface [W].
+    q_hvac_W : array_like
+        Heat the HVAC loop delivers to the plates [W] (negative when cooling).
+    p_pump_W : array_like
+        Coolant pump power, dissipated in the loop [W].
+    t_surf_K, t_amb_K : array_like
+        Surface and ambient temperature [K].
+    ha_W_K : float
+        Surface-to-ambient convection [W/K] (``BatteryParams.ha_W_K``; a fit passes its own).
+    """
+    return q_cs_W + q_hvac_W + p_pump_W - ha_W_K * (t_surf_K - t_amb_K)
+
+
+def mean_temperature(t_core_K, t_surf_K, p: BatteryParams):
+    r"""Capacity-weighted pack temperature [K]: :math:`(C_c T_{core} + C_s T_{surf}) / (C_c + C_s)`."""
+    return (p.c_core_J_K * t_core_K + p.c_surf_J_K * t_surf_K) / p.c_total_J_K
+
+
+def aging_severity(t_K, c_rate, p: BatteryParams):
+    r"""Relative Arrhenius aging severity (1 at the reference temperature and zero current).
+
+    Parameters
+    ----------
+    t_K : array_like
+        Cell temperature [K].
+    c_rate : array_like
+        Current in units of the capacity [1/h].
+    p : BatteryParams
+
+    Notes
+    -----
+    .. math:: S = \exp\left[\frac{E_a}{R}\left(\frac1{T_{ref}} - \frac1T\right)\right](1 + k|C|)
+
+    A comparative SOH-stress proxy, not an absolute capacity-fade prediction (wang2011).
+    """
+    t = np.asarray(t_K, dtype=float)
+    return (np.exp(p.aging_ea_J_mol / R_GAS_J_MOL_K * (1.0 / p.t_ref_K - 1.0 / t))
+            * (1.0 + p.aging_c_rate_coeff * np.abs(c_rate)))

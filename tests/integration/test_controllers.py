@@ -1,0 +1,279 @@
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from openev import control, episode, experiments, metrics, models, plant, scenarios, vocabulary
+from openev.experiments import runner
+from openev.params import PlantParams
+from openev.units import c_to_k
+from openev.vocabulary import Observation
+
+P = PlantParams()
+
+
+def obs(t_batt=300.0, t_cab=296.0, co2=700.0, t_amb=303.15, time_s=1000.0, key="C"):
+    x = np.array([0.7, t_batt, t_batt, t_cab, t_cab, co2])
+    sc = scenarios.get(key)
+    return Observation(time_s, x, np.array([0.7, t_batt, t_cab, co2]), np.array([10e3, t_amb, 500.0, 2.0]),
+                       np.full(5, 0.3), sc, P)
+
+
+@pytest.mark.parametrize("key", ["C", "D"])
+def test_rule_based_is_competent_in_the_mild_scenarios(key):
+    """After the pull-down it holds the cabin within +-1.5 K of the setpoint, the pack below
+    its limit and CO2 below its limit."""
+    sc = scenarios.get(key)
+    frame, kpi = episode.run_episode(sc, control.RuleBased(), 0)
+    after = frame[frame.time_s >= P.guards.pulldown_s]
+    assert np.abs(after.t_air_K - sc.t_set_K).max() <= 1.5
+    assert frame.t_batt_K.max() < P.guards.t_batt_max_K
+    assert frame.co2_ppm.max() < P.guards.co2_max_ppm
+    assert kpi["violation_s"] == 0.0
+
+
+def test_rule_based_rules():
+    rb = control.RuleBased()
+    u = rb.act(obs(t_batt=c_to_k(36.0).item()), None)  # R4/R5: pack above 35 degC -> conditioned
+    assert u[4] == rb.cfg.share_batt and u[2] == 1.0 and u[0] >= rb.cfg.comp_batt
+    u = rb.act(obs(t_batt=c_to_k(39.0).item()), None)  # above the 38 degC guard: battery first
+    assert u[4] == rb.cfg.share_batt_first
+    rb.reset()
+    u = rb.act(obs(co2=1200.0), None)  # R6: CO2 trigger with hysteresis
+    assert u[3] == rb.cfg.fresh_co2
+    assert rb.act(obs(co2=1000.0), None)[3] == rb.cfg.fresh_co2
+    assert rb.act(obs(co2=850.0), None)[3] == rb.cfg.fresh_min
+    rb.reset()
+    cold = rb.act(obs(t_cab=c_to_k(10.0).item(), t_amb=c_to_k(0.0).item(), t_batt=c_to_k(20.0).item()), None)
+    assert cold[0] == 1.0 and cold[1] == 1.0  # heating mode: full demand on a cold cabin
+
+
+def test_shield_guards_fire_and_are_logged():
+    sh = control.Shield()
+    u0 = np.zeros(5)
+    u, fired = sh.apply(u0, obs())
+    assert fired == 0 and (u == u0).all()
+    u, fired = sh.apply(u0, obs(co2=1500.0))
+    assert fired == sh.BITS["co2"] and u[3] >= 0.6 and u[1] >= 0.4
+    u, fired = sh.apply(u0, obs(t_batt=c_to_k(39.0).item()))
+    assert fired == sh.BITS["pack"] and u[4] >= 0.5 and u[2] == 1.0
+    u, fired = sh.apply(np.array([0, 0, 0, 0, 1.0]), obs(t_cab=c_to_k(31.5).item()))
+    assert fired == sh.BITS["comfort"] and u[0] >= 0.8 and u[4] <= 0.5
+    _, fired = sh.apply(u0, obs(t_cab=c_to_k(31.5).item(), time_s=100.0))  # still in the pull-down
+    assert fired == 0
+    _, fired = sh.apply(u0, obs(t_batt=c_to_k(-15.0).item(), t_amb=c_to_k(-10.0).item(), t_cab=c_to_k(20.0).item()))
+    assert fired == sh.BITS["pack"]
+
+
+def test_forecaster_is_seeded_and_exact_on_the_current_step():
+    sc = scenarios.get("D")
+    dist = sc.disturbances(3)
+    f1, f2 = control.Forecaster(), control.Forecaster()
+    f1.reset(sc, 3, dist)
+    f2.reset(sc, 3, dist)
+    a, b = f1.forecast(600), f2.forecast(600)
+    np.testing.assert_array_equal(a, b)
+    assert a.shape == (f1.horizon, 4)
+    np.testing.assert_allclose(a[0], dist.iloc[600:610][["p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ"]].mean())
+    end = f1.forecast(int(sc.duration_s) - 10)  # past the end: last block held
+    assert np.isfinite(end).all()
+    with pytest.raises(RuntimeError, match="reset"):
+        control.Forecaster().forecast(0)
+
+
+def test_mpc_is_deterministic_admissible_and_prefers_cooling_a_hot_cabin():
+    model = models.Nominal(P)
+    cfg = control.MPCConfig(horizon=10, samples=32, iterations=2, first_iterations=3)
+    sc = scenarios.get("A")
+    out = []
+    for _ in range(2):
+        mpc = control.CEMMPC(model, cfg)
+        mpc.reset(sc, 7)
+        o = obs(t_cab=c_to_k(40.0).item(), t_amb=c_to_k(35.0).item(), time_s=0.0, key="A")
+        out.append(np.array([mpc.act(o, None) for _ in range(3)]))
+    np.testing.assert_array_equal(out[0], out[1])
+    assert ((out[0] >= 0) & (out[0] <= 1)).all()
+    assert out[0][:, 0].mean() > 0.5  # a 40 degC cabin: the compressor runs
+    assert set(mpc.step_info()) == {"shield", "cost", "offset_air_K"}
+
+
+def test_cost_penalises_what_the_metrics_score():
+    o = obs()
+    h = 4
+    xs = np.tile(o.x, (2, h + 1, 1))
+    us = np.full((2, h, 5), 0.3)
+    d = np.tile(o.d, (h, 1))
+    w = control.CostWeights()
+    base = control.stage_cost(xs, us, o.u_prev, d, o, w)
+    assert base[0] == base[1]
+    for j, delta in (([5], 600.0), ([3, 4], 12.0), ([1], 2.0)):  # CO2, a hot cabin, a cell gradient
+        x2 = xs.copy()
+        x2[1, 1:, j] += delta
+        assert control.stage_cost(x2, us, o.u_prev, d, o, w)[1] > base[1]
+    u2 = us.copy()
+    u2[1, :, 0] = 0.9  # more compressor power
+    assert control.stage_cost(xs, u2, o.u_prev, d, o, w)[1] > base[1]
+
+
+def test_violations_respect_the_pulldown_allowance():
+    sc = scenarios.get("A")
+    frame, kpi = episode.run_episode(sc, control.ConstantController([0, 0.2, 0, 0.2, 0]), 0)
+    v = metrics.violations(frame, P)
+    assert not v.cabin[frame.time_s < P.guards.pulldown_s].any()
+    assert v.cabin.any() and kpi["violation_s"] > 0  # no cooling: the cabin stays above 32 degC
+
+
+def test_outside_air_flow_floor_holds_in_every_plan():
+    rng = np.random.default_rng(3)
+    plans = rng.uniform(0.0, 1.0, (200, 7, 5))
+    plans[:5, :, 1], plans[:5, :, 3] = 0.9, 0.5  # already above the floor: left alone
+    before = plans.copy()
+    out = control.fresh_flow_floor(plans, 0.22)
+    assert out is plans
+    assert (plans[..., 1] * plans[..., 3] >= 0.22 - 1e-12).all()
+    assert (plans >= before).all() and (plans <= 1.0).all()
+    np.testing.assert_array_equal(plans[:5], before[:5])
+    np.testing.assert_array_equal(plans[..., [0, 2, 4]], before[..., [0, 2, 4]])
+    # the MPC plans only inside the floor
+    cfg = control.MPCConfig(horizon=10, samples=32, iterations=2, first_iterations=3, fresh_flow_min=0.22)
+    mpc = control.CEMMPC(models.Nominal(P), cfg)
+    mpc.reset(scenarios.get("E"), 1)
+    mpc.act(obs(t_cab=c_to_k(30.0).item(), t_amb=c_to_k(42.0).item(), co2=760.0, key="E"), None)
+    assert (mpc.best[:, 1] * mpc.best[:, 3] >= 0.22 - 1e-12).all()
+
+
+def test_flow_floor_per_step_and_by_hvac_mode():
+    rng = np.random.default_rng(4)
+    plans = rng.uniform(0.0, 1.0, (50, 4, 5))
+    plans[:, 2, 1] = 0.0  # a blower at rest where the floor is 0: no division by zero
+    q = np.array([0.22, 0.18, 0.0, 0.3])
+    control.fresh_flow_floor(plans, q)
+    assert np.isfinite(plans).all()
+    assert (plans[..., 1] * plans[..., 3] >= q - 1e-12).all()
+    assert (plans[:, 2, 1] == 0.0).all()
+    # the MPC's floor follows the forecast's mode: 0.22 in cooling, 0.18 in heating
+    cfg = control.MPCConfig(horizon=10, samples=32, iterations=2, first_iterations=3)
+    mpc = control.CEMMPC(models.Nominal(P), cfg)
+    d = np.tile([10e3, c_to_k(30.0).item(), 500.0, 2.0], (10, 1))
+    d[6:, 1] = c_to_k(-10.0).item()
+    np.testing.assert_array_equal(mpc.flow_floor(d, P), [0.22] * 6 + [0.18] * 4)
+    same = control.CEMMPC(models.Nominal(P), replace(cfg, fresh_flow_min_heating=None))
+    np.testing.assert_array_equal(same.flow_floor(d, P), np.full(10, 0.22))
+    mpc.reset(scenarios.get("REAL_cold"), 1)
+    mpc.act(obs(t_cab=c_to_k(15.0).item(), t_amb=c_to_k(-20.0).item(), t_batt=c_to_k(-10.0).item(), key="REAL_cold"), None)
+    q_plan = mpc.best[:, 1] * mpc.best[:, 3]
+    assert (q_plan >= 0.18 - 1e-12).all()
+    with pytest.raises(ValueError, match="fresh_flow_min_heating"):
+        control.MPCConfig(fresh_flow_min_heating=1.5)
+
+
+def test_mpcs_deciding_in_lock_step_equal_their_own_episodes():
+    """run_episodes batches the MPCs' rollouts; each member must still be exactly its own run_episode."""
+
+    model = runner._models()["sciml"]  # the trained network: its matrix products must be row-wise too
+    cfg = control.MPCConfig(horizon=8, samples=32, iterations=1, first_iterations=2)
+    sc = scenarios.get("A")
+    variants = [(0, P, P), (1, P, P), (2, experiments.variant_params("cabin.c_air_J_K*1.2")[0], P),
+                (2, P, experiments.variant_params("guards.co2_guard_ppm*0.8")[1])]
+
+    def members():
+        return ([control.CEMMPC(model, cfg) for _ in variants],
+                [control.Forecaster(horizon=cfg.horizon) for _ in variants])
+
+    mpcs, fcs = members()
+    together = episode.run_episodes(sc, mpcs, [v[0] for v in variants], params=[v[1] for v in variants],
+                                    controller_params=[v[2] for v in variants], forecasters=fcs)
+    mpcs, fcs = members()
+    for (seed, p, cp), m, f, (frame, kpi) in zip(variants, mpcs, fcs, together):
+        alone, kpi_alone = episode.run_episode(sc, m, seed, params=p, controller_params=cp, forecaster=f)
+        assert frame.equals(alone) and kpi == kpi_alone
+    assert together[0][1] != together[1][1]  # the members did differ
+
+
+def test_act_batch_refuses_members_that_cannot_share_a_rollout():
+    cfg = control.MPCConfig(horizon=6, samples=32)
+    a, b = control.CEMMPC(models.Nominal(P), cfg), control.CEMMPC(models.Nominal(P), cfg)
+    for m in (a, b):
+        m.reset(scenarios.get("A"), 0)
+    with pytest.raises(ValueError, match="one prediction model"):
+        control.CEMMPC.act_batch([a, b], [obs(key="A"), obs(key="A")], [None, None])
+    b.model = a.model
+    with pytest.raises(ValueError, match="same instant"):
+        control.CEMMPC.act_batch([a, b], [obs(key="A"), obs(key="C")], [None, None])
+
+
+def test_rollout_adds_the_disturbance_estimate_to_every_step():
+
+    rng = np.random.default_rng(5)
+    x0 = np.tile([0.7, 305.0, 304.0, 310.0, 312.0, 800.0], (6, 1)) + rng.normal(0, 0.5, (6, 6))
+    u = rng.uniform(0.1, 0.9, (6, 7, 5))
+    d = np.tile([8e3, 308.0, 600.0, 2.0], (6, 7, 1))
+    bias = np.array([0.0, 0.01, -0.02, 0.3, 0.1, 0.0])
+    predictors = runner._models()
+    for name in ("nominal", "sciml", "oracle", "blackbox"):
+        m = predictors[name]
+        xs = models.rollout(m, x0, u, d, bias=bias)
+        x, ref = x0, [x0]
+        for k in range(u.shape[1]):
+            x = m.predict(x, u[:, k], d[:, k]) + bias
+            ref.append(x)
+        np.testing.assert_allclose(xs, np.stack(ref, axis=1), rtol=1e-12, atol=1e-9, err_msg=name)
+        np.testing.assert_array_equal(models.rollout(m, x0, u, d, bias=np.zeros(6)), models.rollout(m, x0, u, d))
+    k = predictors["koopman"]  # the lifted propagation shifts only the linear observables: exact on the first step
+    np.testing.assert_allclose(models.rollout(k, x0, u, d, bias=bias)[:, 1], k.predict(x0, u[:, 0], d[:, 0]) + bias,
+                               rtol=1e-12)
+
+
+def test_offset_estimate_converges_to_a_constant_model_error():
+    model = models.Nominal(P)
+    cfg = control.MPCConfig(horizon=6, samples=32, iterations=1, first_iterations=1, offset_gain=0.3)
+    mpc = control.CEMMPC(model, cfg)
+    mpc.reset(scenarios.get("A"), 0)
+    err = np.array([0.0, 0.02, -0.01, 0.5, 0.2, 0.0])  # the "plant" runs warmer than the model in the cabin
+    o = obs(t_cab=c_to_k(30.0).item(), key="A", time_s=0.0)
+    n = 12
+    for k in range(n):
+        u = mpc.act(o, None)
+        x = model.predict(o.x[None], u[None], o.d[None])[0] + err
+        o = Observation(o.time_s + 10.0, x, plant.observe(x, P), o.d, u, o.scenario, P)
+    mpc._update_offset(o)  # the estimate after n observed steps
+    np.testing.assert_allclose(mpc.offset, err * (1.0 - 0.7 ** n), rtol=1e-9, atol=1e-15)
+    assert mpc.offset[[0, 5]].tolist() == [0.0, 0.0]  # SOC and CO2 are never offset
+    # the last decision planned with the estimate of n - 1 observed steps
+    assert mpc.step_info()["offset_air_K"] == pytest.approx(err[3] * (1.0 - 0.7 ** (n - 1)), rel=1e-9)
+    with pytest.raises(ValueError, match="offset_gain"):
+        control.MPCConfig(offset_gain=1.5)
+
+
+def test_baseline_proposal_bounds_the_chosen_plans_model_cost():
+    """With the baseline proposal the chosen plan never costs more, under the MPC's own model,
+    than holding the shadow rule-based command over the horizon; without it a small sampler can."""
+
+    model = runner._models()["sciml"]
+    cfg = control.MPCConfig(horizon=10, samples=16, elites=4, iterations=1, first_iterations=1, sigma0=0.6,
+                                bound_proposals=False, step_proposals=0.0)
+    o = obs(t_cab=c_to_k(31.0).item(), t_amb=c_to_k(35.0).item(), t_batt=c_to_k(36.0).item(), key="C")
+    d = np.tile(o.d, (cfg.horizon, 1))
+
+    def baseline_cost(c):
+        m = control.CEMMPC(model, c)
+        plan = np.tile(control.RuleBased().act(o), (1, c.horizon, 1))
+        plan = np.clip(plan, [0, 0, c.pump_min, c.fresh_min, 0], 1.0)
+        control.fresh_flow_floor(plan, m.flow_floor(d, P))
+        xs = models.rollout(model, o.x[None], plan, d[None], bias=np.zeros((1, vocabulary.N_X)))
+        return float(control.stage_cost(xs, plan, o.u_prev, d[None], o, c.weights)[0])
+
+    worse = 0
+    for seed in range(6):
+        for c in (cfg, replace(cfg, baseline_proposal=False)):
+            mpc = control.CEMMPC(model, c)
+            mpc.reset(scenarios.get("C"), seed)
+            mpc.act(o, None)
+            j_base = baseline_cost(c)
+            if c.baseline_proposal:
+                assert mpc.step_info()["cost"] <= j_base * (1 + 1e-12)
+                assert mpc._baseline.batt_on  # the shadow controller saw the 36 degC pack (R4)
+            else:
+                worse += mpc.step_info()["cost"] > j_base
+                assert mpc._baseline is None
+    assert worse > 0  # the check above can fail: here the random plans alone do not always beat the baseline

@@ -1,0 +1,133 @@
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from openev import control
+from openev import experiments as ex
+from openev.params import PlantParams
+
+P = PlantParams()
+
+
+def test_plans_have_the_papers_sizes():
+    assert len(ex.plan("main")) == 6 * 15 * 2
+    assert len(ex.plan("ablation")) == 6 * 3 * 5
+    assert len(ex.plan("sensitivity")) == 6 * 2 * 2 * (len(ex.SENSITIVITY_PARAMS) + len(ex.SENSITIVITY_GUARDS))
+    held = ex.plan("heldout")
+    assert len(held) == 3 * len(ex.HELDOUT_SEEDS) + len(ex.MAIN_SEEDS) and {r.scenario for r in held} == {"D"}
+    fresh = set(ex.HELDOUT_SEEDS)
+    assert not fresh & (set(ex.MAIN_SEEDS) | set(ex.DESIGN_SEEDS) | set(ex.ABLATION_SEEDS) | set(ex.SENSITIVITY_SEEDS))
+    prior = [r for r in held if r.variant == f"design:{ex.HELDOUT_PRIOR}"]  # on the fresh and the evaluation seeds
+    assert {r.seed for r in prior} == fresh | set(ex.MAIN_SEEDS)
+    assert list(ex.DESIGN_STEPS)[-2] == ex.HELDOUT_PRIOR  # the design just before the last step
+    with pytest.raises(ValueError, match="unknown experiment"):
+        ex.plan("everything")
+
+
+def test_variants_perturb_the_plant_or_the_controller_never_both():
+    plant, ctrl = ex.variant_params("cabin.ua_W_K*1.2")
+    assert plant.cabin.ua_W_K == pytest.approx(1.2 * P.cabin.ua_W_K) and ctrl == P
+    plant, ctrl = ex.variant_params("guards.co2_guard_ppm*0.8")
+    assert plant == P and ctrl.guards.co2_guard_ppm == pytest.approx(0.8 * P.guards.co2_guard_ppm)
+    plant, ctrl = ex.variant_params("guards.t_batt_guard_margin*0.8")
+    margin = P.guards.t_batt_max_K - P.guards.t_batt_guard_K
+    assert P.guards.t_batt_max_K - ctrl.guards.t_batt_guard_K == pytest.approx(0.8 * margin)
+    assert ex.variant_params("nominal") == (P, P)
+
+
+def test_keys_change_with_every_field():
+    a = ex.Run("main", "A", "mpc", "sciml", "nominal", 0)
+    others = [ex.Run("main", "A", "mpc", "sciml", "nominal", 1), ex.Run("main", "C", "mpc", "sciml", "nominal", 0),
+              ex.Run("main", "A", "mpc", "oracle", "nominal", 0), ex.Run("x", "A", "mpc", "sciml", "nominal", 0)]
+    assert len({a.key()} | {o.key() for o in others}) == 5
+    assert a.key() == ex.Run("main", "A", "mpc", "sciml", "nominal", 0).key()
+
+
+def test_runs_are_cached_resumed_and_identical_for_any_jobs(tmp_path, monkeypatch):
+    monkeypatch.setenv("OPENEV_CACHE", str(tmp_path))
+    runs = [ex.Run("test", "C", "rule_based", "", "nominal", s) for s in (0, 1)]
+    cols = list(ex.Run.__dataclass_fields__) + ["energy_kWh", "comfort_rmse", "violation_s", "key"]
+    one = ex.run_all(runs, jobs=1, progress=False)[cols]
+    files = sorted((tmp_path / "runs").glob("*.json"))
+    assert len(files) == 2 and not list((tmp_path / "runs").glob("*.tmp"))
+    stamp = [f.stat().st_mtime_ns for f in files]
+    again = ex.run_all(runs, jobs=2, progress=False)[cols]  # from the cache: nothing re-executed
+    assert [f.stat().st_mtime_ns for f in files] == stamp
+    pd.testing.assert_frame_equal(one, again)
+    files[0].unlink()  # an interrupted sweep: one entry missing
+    two = ex.run_all(runs, jobs=2, progress=False)[cols]
+    pd.testing.assert_frame_equal(one, two)  # bit-identical when recomputed by another worker count
+    stored = {json.loads(f.read_text())["key"]: json.loads(f.read_text())["energy_kWh"] for f in files}
+    assert [stored[k] for k in one.key] == one.energy_kWh.tolist()
+
+
+def test_statistics_on_a_unanimous_sample():
+    rng = np.random.default_rng(0)
+    rb = rng.uniform(1, 2, 15)
+    g = pd.DataFrame({"scenario": "A", "metric": "energy_kWh", "seed": range(15), "rb": rb, "candidate": 0.8 * rb,
+                      "gain_pct": 20.0})
+    st = ex.statistics(g)
+    assert st.rbc.iloc[0] == 1.0 and st.p.iloc[0] == pytest.approx(2 / 2 ** 15)
+
+
+def test_batches_group_mpc_runs_that_can_decide_together():
+    runs = ex.plan("main") + ex.plan("sensitivity") + ex.plan("design") + ex.plan("design_check")
+    tasks = ex.batches(runs)
+    flat = [r for t in tasks for r in t]
+    assert sorted(flat, key=lambda r: r.key()) == sorted(runs, key=lambda r: r.key())  # each run exactly once
+    for t in tasks:
+        assert 1 <= len(t) <= ex.MAX_BATCH
+        assert len({(r.scenario, r.controller, r.model) for r in t}) == 1
+        assert t[0].controller == "mpc" or len(t) == 1
+        assert len({ex.split_variant(r.variant)[0] for r in t}) == 1  # one MPC design per batch
+    main_mpc = [t for t in tasks if t[0].experiment == "main" and t[0].controller == "mpc"]
+    assert sorted(len(t) for t in main_mpc) == [15] * 6  # one batch of all seeds per scenario
+    sens = [len(t) for t in tasks if t[0].experiment == "sensitivity" and t[0].controller == "mpc"]
+    assert sorted(set(sens)) == [11]  # 22 variants a scenario: two near-equal batches
+    check = [len(t) for t in tasks if t[0].experiment == "design_check" and t[0].controller == "mpc"]
+    assert sorted(set(check)) == [11] and len(check) == 2 * len(ex.DESIGN_CHECK_STEPS) * 6  # per step as in sensitivity
+    assert ex.batches([]) == []
+
+
+def test_design_check_variants():
+    assert ex.split_variant("design:grad_80@battery.r0_ref_ohm*0.8") == ("grad_80", "battery.r0_ref_ohm*0.8")
+    assert ex.split_variant("design:plain") == ("plain", "nominal")
+    assert ex.split_variant("cabin.ua_W_K*1.2") == (None, "cabin.ua_W_K*1.2")
+    with pytest.raises(ValueError, match="unknown design step"):
+        ex.split_variant("design:nope@cabin.ua_W_K*1.2")
+    plant_p, ctrl_p = ex.variant_params("design:selected@battery.r0_ref_ohm*0.8")
+    assert plant_p.battery.r0_ref_ohm == pytest.approx(0.8 * ctrl_p.battery.r0_ref_ohm)
+    runs = ex.plan("design_check")
+    assert {r.seed for r in runs} == set(ex.DESIGN_CHECK_SEEDS) and not set(ex.DESIGN_CHECK_SEEDS) & set(ex.MAIN_SEEDS)
+    mpc = [r for r in runs if r.controller == "mpc"]
+    assert len(mpc) == len(ex.DESIGN_CHECK_STEPS) * 22 * 6 and len(runs) - len(mpc) == 22 * 6
+    cfg = ex.make_controller(mpc[0]).cfg
+    assert cfg == ex.DESIGN_STEPS[ex.split_variant(mpc[0].variant)[0]]
+
+
+def test_each_design_step_adds_exactly_its_own_choice():
+    """A step must differ from the one before it only in what it names (no inherited later defaults)."""
+    from dataclasses import fields
+
+
+    def changed(a, b):
+        return {f.name for f in fields(a) if getattr(a, f.name) != getattr(b, f.name)}
+
+    s = ex.DESIGN_STEPS
+    expected = [("plain", "bounds", {"bound_proposals"}), ("bounds", "steps", {"step_proposals"}),
+                ("steps", "pump_floor", {"pump_min"}), ("pump_floor", "weights", {"weights"}),
+                ("weights", "air_floor_0.20", {"fresh_flow_min"}), ("weights", "air_floor_0.25", {"fresh_flow_min"}),
+                ("weights", "air_floor_0.22", {"fresh_flow_min"}), ("air_floor_0.22", "offset_free", {"offset_gain"}),
+                ("offset_free", "grad_80", {"weights"}), ("grad_80", "heat_floor", {"fresh_flow_min_heating"}),
+                ("heat_floor", "selected", {"baseline_proposal"})]
+    for a, b, what in expected:
+        assert changed(s[a], s[b]) == what, (a, b)
+    assert s["plain"].fresh_flow_min == 0.0 and s["plain"].offset_gain == 0.0 and not s["plain"].bound_proposals
+    assert s["selected"] == control.MPCConfig()  # the paper's MPC is the last step
+    assert list(s) == ["plain", "bounds", "steps", "pump_floor", "weights", "air_floor_0.20", "air_floor_0.25",
+                       "air_floor_0.22", "offset_free", "grad_80", "heat_floor", "selected"]
+    # every step before heat_floor keeps one outside-air floor for both modes; only the last has the baseline proposal
+    assert all(s[k].fresh_flow_min_heating is None for k in list(s)[:-2])
+    assert [k for k in s if s[k].baseline_proposal] == ["selected"]
