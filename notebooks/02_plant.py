@@ -42,7 +42,7 @@ for j, sc in enumerate(scenarios.SCENARIOS.values()):
     runs = [sc.disturbances(s) for s in SEEDS]
     t = runs[0].time_s / 60
     ax = axes[0, j]
-    ax.plot(t, runs[0].speed_m_per_s * 3.6, color="0.5", lw=0.6)
+    ax.plot(t, runs[0].speed_m_s * 3.6, color="0.5", lw=0.6)
     ax2 = ax.twinx()
     ax2.plot(t, runs[0].p_trac_W / 1e3, color="C3", lw=0.5)
     ax2.set_ylim(-60, 130)

@@ -85,7 +85,7 @@ def load_cycle(name: str) -> pd.DataFrame:
 
     Returns
     -------
-    DataFrame with ``time_s``, ``speed_m_per_s``, ``accel_m_per_s2`` (backward difference,
+    DataFrame with ``time_s``, ``speed_m_s``, ``accel_m_s2`` (backward difference,
     the acceleration that brought the vehicle to this sample's speed) and ``grade``.
     """
     key = name.lower()
@@ -110,7 +110,7 @@ def load_cycle(name: str) -> pd.DataFrame:
         grade = np.asarray(grade, dtype=float)
     a = np.concatenate([[0.0], np.diff(v)])
     return pd.DataFrame(
-        {"time_s": t, "speed_m_per_s": v, "accel_m_per_s2": a,
+        {"time_s": t, "speed_m_s": v, "accel_m_s2": a,
          "grade": np.broadcast_to(np.asarray(grade, dtype=float), t.shape).copy()}
     )
 
@@ -123,7 +123,7 @@ def cycle_summary(cycle: pd.DataFrame) -> dict[str, float]:
     samples (rectangle rule, the schedule's own convention).
     """
     t = cycle["time_s"].to_numpy()
-    v = cycle["speed_m_per_s"].to_numpy()
+    v = cycle["speed_m_s"].to_numpy()
     moving = np.flatnonzero(v > 0)
     return {
         "duration_s": float(t[-1] - t[0]),
@@ -231,7 +231,7 @@ BMW_SEASONS = {"A": "summer", "B": "winter"}
 # original column -> (our name, scale, offset): value_SI = raw * scale + offset
 _BMW_COLUMNS = {
     "Time [s]": ("time_s", 1.0, 0.0),
-    "Velocity [km/h]": ("speed_m_per_s", 1 / 3.6, 0.0),
+    "Velocity [km/h]": ("speed_m_s", 1 / 3.6, 0.0),
     "Elevation [m]": ("elevation_m", 1.0, 0.0),
     "Battery Current [A]": ("i_batt_A", 1.0, 0.0),
     "Battery Voltage [V]": ("v_batt_V", 1.0, 0.0),
@@ -249,7 +249,7 @@ _BMW_COLUMNS = {
     "Coolant Temperature Inlet [°C]": ("t_coolant_in_K", 1.0, ZERO_C_K),
     "Heat Exchanger Temperature [°C]": ("t_hx_K", 1.0, ZERO_C_K),
     "Motor Torque [Nm]": ("torque_Nm", 1.0, 0.0),
-    "Longitudinal Acceleration [m/s^2]": ("accel_m_per_s2", 1.0, 0.0),
+    "Longitudinal Acceleration [m/s^2]": ("accel_m_s2", 1.0, 0.0),
     "Throttle [%]": ("throttle", 0.01, 0.0),
 }
 

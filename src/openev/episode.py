@@ -149,7 +149,7 @@ def episode_frame(dist: pd.DataFrame, xs, us, rec, scenario: Scenario, params: P
         frame[name] = us[:, j]
     for name in DISTURBANCES:
         frame[name] = dist[name].to_numpy()
-    frame["speed_m_per_s"] = dist["speed_m_per_s"].to_numpy()
+    frame["speed_m_s"] = dist["speed_m_s"].to_numpy()
     for c, v in rec.items():
         frame[c] = v
     t_rad, v_air = comfort.cabin_comfort_inputs(xs[:, 3], xs[:, 4], us[:, 1], params.comfort)

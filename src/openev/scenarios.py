@@ -95,7 +95,7 @@ class Scenario:
             parts.append(c if k == 0 else c.iloc[1:])
         trace = pd.concat(parts, ignore_index=True)
         trace["time_s"] = np.arange(len(trace), dtype=float)
-        trace["accel_m_per_s2"] = np.concatenate([[0.0], np.diff(trace["speed_m_per_s"].to_numpy())])
+        trace["accel_m_s2"] = np.concatenate([[0.0], np.diff(trace["speed_m_s"].to_numpy())])
         return trace
 
     @property
@@ -103,15 +103,15 @@ class Scenario:
         return float(len(self.speed_trace()) - 1)
 
     def disturbances(self, seed: int, vehicle: VehicleParams | None = None) -> pd.DataFrame:
-        """1 Hz disturbance frame: ``time_s, speed_m_per_s, p_trac_W, t_amb_K, i_sol_W_m2, n_occ``."""
+        """1 Hz disturbance frame: ``time_s, speed_m_s, p_trac_W, t_amb_K, i_sol_W_m2, n_occ``."""
         vehicle = vehicle or VehicleParams()
         rng = self.rng(seed)
         trace = self.speed_trace()
         n = len(trace)
         nz = self.noise
         scale = 1.0 + nz.speed_rel * float(np.clip(rng.standard_normal(), -2.5, 2.5))
-        v = trace["speed_m_per_s"].to_numpy() * scale
-        a = trace["accel_m_per_s2"].to_numpy() * scale
+        v = trace["speed_m_s"].to_numpy() * scale
+        a = trace["accel_m_s2"].to_numpy() * scale
         p_trac = roadload.traction_power(v, a, trace["grade"].to_numpy(), vehicle)
         if isinstance(self.weather, TMYWeather):
             w = data.weather_window(self.weather.site, self.weather.month, self.weather.day,
@@ -123,7 +123,7 @@ class Scenario:
         offset = nz.t_amb_offset_K * rng.standard_normal()
         t_amb = t_amb + offset + nz.t_amb_ou_K * _ou(rng, n, nz.tau_s)
         i_sol = np.maximum(i_sol * (1.0 + nz.solar_rel * _ou(rng, n, nz.tau_s / 2)), 0.0)
-        return pd.DataFrame({"time_s": trace["time_s"].to_numpy(), "speed_m_per_s": v, "p_trac_W": p_trac,
+        return pd.DataFrame({"time_s": trace["time_s"].to_numpy(), "speed_m_s": v, "p_trac_W": p_trac,
                              "t_amb_K": t_amb, "i_sol_W_m2": i_sol, "n_occ": np.full(n, float(self.n_occ))})
 
     def initial_state(self, seed: int) -> np.ndarray:

@@ -24,7 +24,7 @@ def test_disturbances_deterministic_per_seed_and_different_across_seeds():
     pd.testing.assert_frame_equal(a, b)
     assert not np.allclose(a.t_amb_K, c.t_amb_K)
     np.testing.assert_array_equal(s.initial_state(3), s.initial_state(3))
-    assert list(a.columns) == ["time_s", "speed_m_per_s", "p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ"]
+    assert list(a.columns) == ["time_s", "speed_m_s", "p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ"]
 
 
 def test_real_scenarios_follow_tmy3_weather():
