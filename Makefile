@@ -8,6 +8,10 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 UV_VERSION := 0.13.14
 JOBS   ?= $(shell nproc)
+# one rule for JOBS everywhere (openev.experiments.runner.resolve_jobs says the same): a positive integer
+ifeq ($(shell [ "$(JOBS)" -ge 1 ] 2>/dev/null && echo ok),)
+$(error JOBS must be a positive integer (the number of parallel workers), got '$(JOBS)'; unset it to use every core)
+endif
 export JOBS
 export MPLBACKEND := Agg
 # one BLAS thread per process: the experiments parallelise over runs instead

@@ -27,6 +27,12 @@
 #define IX_CAB (2 + N_LAYERS)
 #define IX_CO2 (2 + N_LAYERS + NC)
 #define AIR_FRONT_SHARE P(REF_AIR_FRONT_SHARE) /* capacity (volume) share of the front air zone */
+/* Longest internal Runge-Kutta step [s]: the stiffest mode, conduction between the battery
+ * layers (4 G / C ~ 0.66 1/s at N_LAYERS = 8), limits classic RK4 to h < 2.78 / 0.66 ~ 4 s;
+ * 1 s keeps a factor of four.  A longer communication step is split into more internal steps. */
+#define H_MAX_S 1.0
+#define T_NODE_MIN_K 200.0               /* admissible range of every internal temperature */
+#define T_NODE_MAX_K 400.0
 
 typedef struct {
     double v[N_VARS];
@@ -245,6 +251,18 @@ static void init_state(Instance *inst) {
     update_outputs(inst);
 }
 
+/* the first internal state outside its physical range, or -1 */
+static int out_of_range(const double *x) {
+    int i;
+    for (i = 0; i < NX; i++) {
+        if (!isfinite(x[i])) return i;
+        if (i == IX_SOC && (x[i] < 0.0 || x[i] > 1.0)) return i;
+        if (i == IX_CO2 && (x[i] < VAR_MIN[VR_CO2_PPM] || x[i] > VAR_MAX[VR_CO2_PPM])) return i;
+        if (i != IX_SOC && i != IX_CO2 && (x[i] < T_NODE_MIN_K || x[i] > T_NODE_MAX_K)) return i;
+    }
+    return -1;
+}
+
 /* ------------------------------------------------------------------ FMI 2.0 interface */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -286,7 +304,13 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    init_state((Instance *)c);
+    Instance *inst = (Instance *)c;
+    init_state(inst);
+    if (out_of_range(inst->x) >= 0) {
+        logf_(inst, fmi2Error, "initial state outside its physical range");
+        inst->initialised = 0;
+        return fmi2Error;
+    }
     return fmi2OK;
 }
 
@@ -314,23 +338,49 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real value[]) {
     Instance *inst = (Instance *)c;
     size_t k;
+    /* check every value first: a refused call changes nothing */
     for (k = 0; k < n; k++) {
-        if (vr[k] >= N_VARS) { logf_(inst, fmi2Error, "unknown value reference %u", vr[k]); return fmi2Error; }
-        if (!isfinite(value[k])) { logf_(inst, fmi2Error, "non-finite value for reference %u", vr[k]); return fmi2Error; }
-        inst->v[vr[k]] = value[k];
+        const fmi2ValueReference r = vr[k];
+        if (r >= N_VARS) { logf_(inst, fmi2Error, "unknown value reference %u", r); return fmi2Error; }
+        if (VAR_KIND[r] == 2) { logf_(inst, fmi2Error, "%s is an output and cannot be set", VAR_NAME[r]); return fmi2Error; }
+        if (VAR_KIND[r] == 0 && inst->initialised && value[k] != inst->v[r]) {
+            logf_(inst, fmi2Error, "%s is a fixed parameter and cannot change after initialisation", VAR_NAME[r]);
+            return fmi2Error;
+        }
+        if (!isfinite(value[k])) { logf_(inst, fmi2Error, "non-finite value for %s", VAR_NAME[r]); return fmi2Error; }
+        if (value[k] < VAR_MIN[r] || value[k] > VAR_MAX[r]) {
+            logf_(inst, fmi2Error, "%s = %g is outside its range [%g, %g]", VAR_NAME[r], value[k], VAR_MIN[r], VAR_MAX[r]);
+            return fmi2Error;
+        }
     }
+    for (k = 0; k < n; k++) inst->v[vr[k]] = value[k];
     return fmi2OK;
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     Instance *inst = (Instance *)c;
-    int n = (int)P(N_SUBSTEPS), k;
+    int n = (int)P(N_SUBSTEPS), k, bad;
+    double x[NX];
     (void)noSetPrior;
     if (!inst->initialised) { logf_(inst, fmi2Error, "fmi2DoStep before initialisation"); return fmi2Error; }
+    if (!(h > 0.0) || !isfinite(h)) {
+        logf_(inst, fmi2Error, "communication step size h = %g must be positive and finite", h);
+        return fmi2Error;
+    }
+    if (!isfinite(t) || fabs(t - inst->time) > 1e-9 * (1.0 + fabs(inst->time))) {
+        logf_(inst, fmi2Error, "fmi2DoStep at t = %.17g, but the FMU is at t = %.17g", t, inst->time);
+        return fmi2Error;
+    }
     if (n < 1) n = 1;
-    for (k = 0; k < n; k++) rk4(inst, inst->x, h / n);
-    for (k = 0; k < NX; k++)
-        if (!isfinite(inst->x[k])) { logf_(inst, fmi2Error, "state %d became non-finite at t = %g", k, t); return fmi2Error; }
+    if (h / n > H_MAX_S) n = (int)ceil(h / H_MAX_S);  /* stability, not accuracy: see H_MAX_S */
+    memcpy(x, inst->x, sizeof x);
+    for (k = 0; k < n; k++) rk4(inst, x, h / n);
+    bad = out_of_range(x);
+    if (bad >= 0) {  /* the state stays where it was: the step is refused, not half-taken */
+        logf_(inst, fmi2Error, "internal state %d = %g left its physical range during [%g, %g] s", bad, x[bad], t, t + h);
+        return fmi2Error;
+    }
+    memcpy(inst->x, x, sizeof x);
     inst->time = t + h;
     return fmi2OK;
 }

@@ -79,14 +79,18 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("reproduce", help="run (or take from the cache) the paper's closed-loop experiments")
     p.add_argument("experiments", nargs="*", default=["main", "ablation", "sensitivity", "heldout"])
-    p.add_argument("--jobs", type=int, default=None, help="parallel workers (default $JOBS or all cores)")
+    p.add_argument("--jobs", default=None, help="parallel workers, a positive integer (default $JOBS or all cores)")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("evaluate", help="score your controller on the benchmark like the paper's controllers")
-    p.add_argument("--controller", required=True, help="module:factory or path/to/file.py:factory")
+    p.add_argument("--controller", required=True,
+                   help="module:factory or path/to/file.py:factory (the module or file is imported, i.e. executed)")
     p.add_argument("--plant", default="python", choices=["python", "fmu"])
     p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 per scenario (>= 6 for statistics)")
     p.add_argument("--scenarios", nargs="*", default=None, help="scenario keys (default: all six)")
-    p.add_argument("--out", default="evaluation", help="folder for kpis.csv, gains.csv, stats.csv")
+    p.add_argument("--out", default="evaluation", help="folder for kpis.csv, gains.csv, stats.csv and the "
+                   "finished runs of your controller (runs_yours.jsonl: a rerun resumes from them)")
+    p.add_argument("--decision-timeout", type=float, default=None, metavar="S",
+                   help="fail a run whose controller takes longer than S seconds for one decision")
     p.set_defaults(func=_cmd_evaluate)
     p = sub.add_parser("params", help="print the parameter table")
     p.set_defaults(func=_cmd_params)

@@ -118,7 +118,13 @@ class ThermalEnv(gym.Env):
         return np.concatenate([self._loop.x, d, self._loop.u_prev, [1.0], fc.ravel()])
 
     def episode_result(self):
-        """The episode's 1 s frame and KPIs, built by :meth:`openev.episode.EpisodeLoop.finish` (as in ``run_episode``)."""
+        """The episode's 1 s frame and KPIs, built by :meth:`openev.episode.EpisodeLoop.finish` (as in ``run_episode``).
+
+        Raises ``RuntimeError`` before the episode has ended (the KPIs of a partial trip would
+        be computed over states that were never simulated).
+        """
+        if not hasattr(self, "_k") or self._k < self._n:
+            raise RuntimeError("episode_result() is available once the episode has ended (terminated)")
         return self._loop.finish()
 
     def close(self):

@@ -1,6 +1,7 @@
 """``openev evaluate``: score a user's controller exactly as the paper scores its own.
 
-The controller is named ``module:factory`` (``factory()`` returns an object with
+The controller is named ``module:factory`` or ``path/to/file.py:factory`` (the file is
+executed, as any import is); ``factory()`` returns an object with
 ``act(observation, forecast) -> u`` and optionally ``reset(scenario, seed)``).  It runs on
 every scenario (or those asked for) and seed on the Python or the FMU plant, with the
 shared forecaster; the rule-based controller and the paper's shielded Sci-ML MPC run on the
@@ -11,33 +12,103 @@ and, with at least six seeds, the paired Wilcoxon test with Holm's correction.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
+import importlib.util
+import json
 import sys
+import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from . import control, episode, experiments, metrics, scenarios
 from .experiments import runner
 from .params import PlantParams
+from .vocabulary import CONTROL_DT_S, INPUTS, N_U
 
 
 def load_factory(spec: str):
-    """``'package.module:factory'`` (or ``path/to/file.py:factory``) -> the factory callable."""
-    mod_name, sep, attr = spec.partition(":")
-    if not sep or not attr:
-        raise ValueError(f"--controller must look like module:factory, got {spec!r}")
+    """``'package.module:factory'`` or ``'path/to/file.py:factory'`` -> the factory callable.
+
+    A file is *executed* (imported) under a module name of its own (``openev_user_<hash>``),
+    so a file called ``json.py`` neither shadows nor is shadowed by the standard library.
+    """
+    mod_name, sep, attr = spec.rpartition(":")
+    if not sep or not mod_name or not attr:
+        raise ValueError(f"--controller must look like module:factory or path/to/file.py:factory, got {spec!r}")
     if mod_name.endswith(".py"):
         path = Path(mod_name).resolve()
         if not path.is_file():
             raise FileNotFoundError(f"no such controller file: {path}")
-        sys.path.insert(0, str(path.parent))
-        mod_name = path.stem
-    module = importlib.import_module(mod_name)
-    try:
-        return getattr(module, attr)
-    except AttributeError:
-        raise AttributeError(f"{mod_name!r} has no attribute {attr!r}") from None
+        unique = f"openev_user_{hashlib.sha256(str(path).encode()).hexdigest()[:12]}_{path.stem}"
+        spec_ = importlib.util.spec_from_file_location(unique, path)
+        module = importlib.util.module_from_spec(spec_)
+        sys.modules[unique] = module
+        spec_.loader.exec_module(module)
+    else:
+        module = importlib.import_module(mod_name)
+    factory = getattr(module, attr, None)
+    if factory is None:
+        raise AttributeError(f"{mod_name!r} has no attribute {attr!r}")
+    if not callable(factory):
+        raise TypeError(f"{spec!r} is not callable: --controller names a factory that returns a controller")
+    return factory
+
+
+def controller_version(spec: str) -> str:
+    """sha256 of the factory spec and its module's source: finished runs are reused only for the same code."""
+    mod_name = spec.rpartition(":")[0]
+    path = Path(mod_name).resolve() if mod_name.endswith(".py") else None
+    if path is None:
+        found = importlib.util.find_spec(mod_name)
+        path = Path(found.origin) if found is not None and found.origin else None
+    h = hashlib.sha256(spec.encode())
+    if path is not None and path.is_file():
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+class _Checked:
+    """A user's controller inside the benchmark: checks every command, times every decision, names
+    the scenario, seed and time of any failure, and shows progress in control steps."""
+
+    def __init__(self, ctrl, name: str, key: str, seed: int, timeout_s: float | None, bar=None):
+        if not hasattr(ctrl, "act"):
+            raise TypeError(f"the factory returned {type(ctrl).__name__!r}, which has no act(observation, forecast)")
+        self.ctrl, self.name, self.key, self.seed, self.timeout_s, self.bar = ctrl, name, key, seed, timeout_s, bar
+        self.worst_s = 0.0
+
+    def reset(self, scenario, seed):
+        if hasattr(self.ctrl, "reset"):
+            self._call(lambda: self.ctrl.reset(scenario, seed), 0.0)
+
+    def _where(self, t) -> str:
+        return f"controller {self.name!r} in scenario {self.key}, seed {self.seed}, at t = {t:g} s"
+
+    def _call(self, fn, t):
+        try:
+            return fn()
+        except Exception as exc:  # noqa: BLE001 (re-raised with where it happened)
+            raise RuntimeError(f"{self._where(t)}: {type(exc).__name__}: {exc}") from exc
+
+    def act(self, obs, forecast):
+        t0 = time.perf_counter()
+        u = self._call(lambda: self.ctrl.act(obs, forecast), obs.time_s)
+        dt = time.perf_counter() - t0
+        self.worst_s = max(self.worst_s, dt)
+        if self.timeout_s is not None and dt > self.timeout_s:
+            raise TimeoutError(f"{self._where(obs.time_s)}: one decision took {dt:.2f} s, "
+                               f"more than the limit of {self.timeout_s:g} s (--decision-timeout)")
+        arr = np.asarray(u, dtype=float) if np.ndim(u) else None
+        if arr is None or arr.shape != (N_U,):
+            shape = "a scalar" if arr is None else f"shape {arr.shape}"
+            raise ValueError(f"{self._where(obs.time_s)} returned {shape}; act() must return {N_U} commands "
+                             f"[{', '.join(INPUTS)}], each in [0, 1]")
+        if self.bar is not None:
+            self.bar.update(1)
+        return arr
 
 
 def _run(ctrl, key: str, seed: int, plant_kind: str, p: PlantParams) -> dict:
@@ -55,10 +126,38 @@ def _run(ctrl, key: str, seed: int, plant_kind: str, p: PlantParams) -> dict:
     return k
 
 
-def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, progress: bool = True) -> dict:
-    """KPIs of the user's, the rule-based and the paper's MPC controller, their gains and statistics."""
-    factory = load_factory(spec)
+def check_out(out) -> Path:
+    """The output folder, created; an error before anything runs if it is an existing file."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {out} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, progress: bool = True,
+             out: Path | str | None = None, decision_timeout_s: float | None = None) -> dict:
+    """KPIs of the user's, the rule-based and the paper's MPC controller, their gains and statistics.
+
+    Every argument is checked before anything runs.  With ``out``, each finished run of the
+    user's controller is appended to ``out/runs_yours.jsonl`` at once, and a rerun with the same
+    controller code (:func:`controller_version`), plant and seeds takes those runs from there: an
+    interrupted or failed evaluation resumes.
+    """
+    if plant_kind not in ("python", "fmu"):
+        raise ValueError(f"--plant must be python or fmu, got {plant_kind!r}")
+    if int(seeds) != seeds or seeds < 1:
+        raise ValueError(f"--seeds must be a positive integer (seeds 0..N-1), got {seeds!r}")
+    if decision_timeout_s is not None and not decision_timeout_s > 0:
+        raise ValueError(f"--decision-timeout must be positive seconds, got {decision_timeout_s!r}")
     keys = list(keys or scenarios.SCENARIOS)
+    for k in keys:
+        scenarios.get(k)  # an unknown key is an error now, not after the other scenarios ran
+    factory = load_factory(spec)
+    _Checked(factory(), spec, keys[0], 0, None)  # the factory returns a controller (checked once, up front)
+    out = check_out(out) if out is not None else None
+    version = controller_version(spec)
+    done = _finished(out, version, plant_kind) if out is not None else {}
     p = PlantParams()
     rows = []
     if plant_kind == "python":  # the baselines through the cached run engine
@@ -69,16 +168,36 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
             rows.append({"scenario": r.scenario, "seed": r.seed,
                          "controller": "rule_based" if r.controller == "rule_based" else "paper_mpc",
                          **{m: getattr(r, m) for m in metrics.ALL_METRICS}})
-    for k in keys:
-        for s in range(seeds):
-            if plant_kind != "python":
-                models = runner._models()
-                for name, ctrl in (("rule_based", control.RuleBased()), ("paper_mpc", control.CEMMPC(models["sciml"]))):
-                    rows.append({"scenario": k, "seed": s, "controller": name, **_run(ctrl, k, s, plant_kind, p)})
-            ctrl = factory()
-            rows.append({"scenario": k, "seed": s, "controller": "yours", **_run(ctrl, k, s, plant_kind, p)})
-            if progress:
-                print(f"  {k} seed {s}: done", file=sys.stderr)
+    todo = [(k, s) for k in keys for s in range(seeds)]
+    for i, (k, s) in enumerate(todo):
+        if plant_kind != "python":
+            predictors = runner._models()
+            for name, ctrl in (("rule_based", control.RuleBased()), ("paper_mpc", control.CEMMPC(predictors["sciml"]))):
+                rows.append({"scenario": k, "seed": s, "controller": name, **_run(ctrl, k, s, plant_kind, p)})
+        if (k, s) in done:
+            rows.append({"scenario": k, "seed": s, "controller": "yours", **done[(k, s)]})
+            continue
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            n_steps = -(-int(scenarios.get(k).duration_s) // int(CONTROL_DT_S))
+            bar = tqdm(total=n_steps, desc=f"yours {k} seed {s} ({i + 1}/{len(todo)})", unit="step",
+                       leave=False, dynamic_ncols=True)
+        try:
+            kpi = _run(_Checked(factory(), spec, k, s, decision_timeout_s, bar), k, s, plant_kind, p)
+        except KeyboardInterrupt:
+            saved = f"; {len(done)} finished runs are in {out / RUNS_FILE}, rerun the same command to resume" if out else ""
+            print(f"\ninterrupted in scenario {k}, seed {s}{saved}", file=sys.stderr)
+            raise SystemExit(130) from None
+        finally:
+            if bar is not None:
+                bar.close()
+        done[(k, s)] = kpi
+        if out is not None:
+            with open(out / RUNS_FILE, "a") as fh:
+                fh.write(json.dumps({"version": version, "plant": plant_kind, "scenario": k, "seed": s, **kpi}) + "\n")
+        rows.append({"scenario": k, "seed": s, "controller": "yours", **kpi})
     kpis = pd.DataFrame(rows).assign(model="", variant="nominal")
     gains = pd.concat([experiments.gains(kpis, candidate=(c, "")).assign(controller=c) for c in ("yours", "paper_mpc")],
                       ignore_index=True)
@@ -91,10 +210,28 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
     return {"kpis": kpis, "gains": gains, "table": table, "stats": stats}
 
 
+RUNS_FILE = "runs_yours.jsonl"
+
+
+def _finished(out: Path, version: str, plant_kind: str) -> dict:
+    """Finished runs of this controller version on this plant, from ``out/runs_yours.jsonl``."""
+    path = out / RUNS_FILE
+    done = {}
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # a line cut by an interrupt
+            if r.get("version") == version and r.get("plant") == plant_kind:
+                done[(r["scenario"], r["seed"])] = {m: r[m] for m in metrics.ALL_METRICS}
+    return done
+
+
 def main(args) -> int:
-    res = evaluate(args.controller, args.plant, args.seeds, args.scenarios)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_out(args.out)
+    res = evaluate(args.controller, args.plant, args.seeds, args.scenarios, out=out,
+                   decision_timeout_s=args.decision_timeout)
     res["kpis"].to_csv(out / "kpis.csv", index=False)
     res["table"].to_csv(out / "gains.csv", index=False)
     with pd.option_context("display.float_format", "{:.1f}".format, "display.width", 160):

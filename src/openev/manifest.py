@@ -123,5 +123,20 @@ def verified_path(name: str, manifest: Path | None = None) -> Path:
 
 
 def verify_all(manifest: Path | None = None) -> list[tuple[str, Path]]:
-    """Verify every entry; return (name, path) pairs or raise on the first failure."""
-    return [(n, verified_path(n, manifest)) for n in entries(manifest)]
+    """Verify every entry; return (name, path) pairs.
+
+    Raises
+    ------
+    DataIntegrityError
+        listing every missing or mismatching input (not only the first), one message each.
+    """
+    ok, problems = [], []
+    for n in entries(manifest):
+        try:
+            ok.append((n, verified_path(n, manifest)))
+        except DataIntegrityError as exc:
+            problems.append(str(exc))
+    if problems:
+        raise DataIntegrityError(f"{len(problems)} of {len(ok) + len(problems)} inputs failed verification:\n  - "
+                                 + "\n  - ".join(problems))
+    return ok

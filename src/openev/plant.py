@@ -24,7 +24,7 @@ import numpy as np
 from .params import PlantParams
 from .physics import air, battery, cabin, heatpump
 from .units import S_PER_H
-from .vocabulary import DISTURBANCES, DT_S, FLOW_COLUMNS, INPUTS, N_D, N_U, N_X, STATES
+from .vocabulary import DISTURBANCE_RANGE, DISTURBANCES, DT_S, FLOW_COLUMNS, INPUTS, N_D, N_U, N_X, STATE_RANGE, STATES
 
 ULPS = 4.0  # round-off floor of the balance check, in units in the last place of the state
 
@@ -44,7 +44,9 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     Raises
     ------
     ValueError
-        on a wrong shape, NaN/inf anywhere, or an actuator command outside [0, 1].
+        on a wrong shape, NaN/inf anywhere, an actuator command outside [0, 1], or a state
+        or disturbance outside its physically admissible range
+        (:data:`openev.vocabulary.STATE_RANGE`, :data:`~openev.vocabulary.DISTURBANCE_RANGE`).
     """
     x, u, d = _as_batch(x, N_X, "x"), _as_batch(u, N_U, "u"), _as_batch(d, N_D, "d")
     if not (x.shape[0] == u.shape[0] == d.shape[0] or 1 in (x.shape[0], u.shape[0], d.shape[0])):
@@ -64,6 +66,13 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise ValueError("temperatures must be in kelvin (values below 150 K look like Celsius)")
     if (d[:, 3] < 0.0).any() or (d[:, 2] < 0.0).any():
         raise ValueError("disturbances 'n_occ' and 'i_sol_W_m2' must be non-negative")
+    for arr, names, ranges, what in ((x, STATES, STATE_RANGE, "state"), (d, DISTURBANCES, DISTURBANCE_RANGE, "disturbance")):
+        for j, name in enumerate(names):
+            lo, hi = ranges[name]
+            col = arr[:, j]
+            if (col < lo).any() or (col > hi).any():
+                raise ValueError(f"{what} {name!r} outside its physical range [{lo:g}, {hi:g}]: "
+                                 f"min {col.min():.6g}, max {col.max():.6g}")
     return x, u, d
 
 
@@ -153,6 +162,8 @@ def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_f
     """
     if check:
         x, u, d = validate(x, u, d)
+        if not (np.isfinite(dt_s) and dt_s > 0.0):
+            raise ValueError(f"dt_s must be a positive, finite step in seconds, got {dt_s!r}")
     f = flows(x, u, d, p)
     x_next = x + dt_s * derivatives(x, f, d, p)
     np.clip(x_next[:, 0], 0.0, 1.0, out=x_next[:, 0])

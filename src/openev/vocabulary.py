@@ -32,6 +32,12 @@ OBSERVED = ("soc", "t_batt_K", "t_cab_K", "co2_ppm")
 N_X, N_U, N_D = len(STATES), len(INPUTS), len(DISTURBANCES)
 TEMPS = [1, 2, 3, 4]  # the four temperature columns of the state (t_core, t_surf, t_air, t_trim)
 
+# physically admissible ranges (inclusive): what the plant, the FMU and the input checks accept
+STATE_RANGE = {"soc": (0.0, 1.0), "t_core_K": (200.0, 400.0), "t_surf_K": (200.0, 400.0),
+               "t_air_K": (200.0, 400.0), "t_trim_K": (200.0, 400.0), "co2_ppm": (0.0, 1e5)}
+DISTURBANCE_RANGE = {"p_trac_W": (-5e5, 5e5), "t_amb_K": (200.0, 340.0), "i_sol_W_m2": (0.0, 1500.0),
+                     "n_occ": (0.0, 9.0)}
+
 DT_S = 1.0  # the plant's integration step [s]
 CONTROL_DT_S = 10.0  # the control step shared by every controller, prediction model and the MPC [s]
 SUBSTEPS = int(round(CONTROL_DT_S / DT_S))  # plant steps per control step

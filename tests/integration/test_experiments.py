@@ -4,8 +4,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from openev import control
+from openev import control, scenarios
 from openev import experiments as ex
+from openev.experiments import runner
 from openev.params import PlantParams
 
 P = PlantParams()
@@ -59,7 +60,7 @@ def test_runs_are_cached_resumed_and_identical_for_any_jobs(tmp_path, monkeypatc
     files[0].unlink()  # an interrupted sweep: one entry missing
     two = ex.run_all(runs, jobs=2, progress=False)[cols]
     pd.testing.assert_frame_equal(one, two)  # bit-identical when recomputed by another worker count
-    stored = {json.loads(f.read_text())["key"]: json.loads(f.read_text())["energy_kWh"] for f in files}
+    stored = {json.loads(f.read_text())["key"]: json.loads(f.read_text())["result"]["energy_kWh"] for f in files}
     assert [stored[k] for k in one.key] == one.energy_kWh.tolist()
 
 
@@ -82,12 +83,16 @@ def test_batches_group_mpc_runs_that_can_decide_together():
         assert len({(r.scenario, r.controller, r.model) for r in t}) == 1
         assert t[0].controller == "mpc" or len(t) == 1
         assert len({ex.split_variant(r.variant)[0] for r in t}) == 1  # one MPC design per batch
+    # at most MAX_BATCH runs and MAX_BATCH_MEMBER_S simulated seconds, in near-equal chunks per group
+    cap = {s: max(1, min(ex.MAX_BATCH, int(runner.MAX_BATCH_MEMBER_S // runner._duration(s)))) for s in scenarios.SCENARIOS}
+    for experiment, per_group in (("main", 15), ("sensitivity", 22), ("design_check", 22)):
+        for sc in scenarios.SCENARIOS:
+            sizes = sorted(len(t) for t in tasks if t[0].experiment == experiment and t[0].controller == "mpc"
+                           and t[0].scenario == sc and ex.split_variant(t[0].variant)[0] in (None, "selected"))
+            k = -(-per_group // cap[sc])
+            assert sizes == sorted([per_group // k + (i < per_group % k) for i in range(k)]), (experiment, sc, sizes)
     main_mpc = [t for t in tasks if t[0].experiment == "main" and t[0].controller == "mpc"]
-    assert sorted(len(t) for t in main_mpc) == [15] * 6  # one batch of all seeds per scenario
-    sens = [len(t) for t in tasks if t[0].experiment == "sensitivity" and t[0].controller == "mpc"]
-    assert sorted(set(sens)) == [11]  # 22 variants a scenario: two near-equal batches
-    check = [len(t) for t in tasks if t[0].experiment == "design_check" and t[0].controller == "mpc"]
-    assert sorted(set(check)) == [11] and len(check) == 2 * len(ex.DESIGN_CHECK_STEPS) * 6  # per step as in sensitivity
+    assert sorted(len(t) for t in main_mpc) == [7, 7, 7, 8, 8, 8, 15, 15, 15]  # C, D, REAL_cold in two
     assert ex.batches([]) == []
 
 

@@ -229,6 +229,9 @@ class CEMMPC:
             xs = rollout(m0.model, x0, plans, dd, bias=bias)
             j_all = stage_cost(xs, plans, u_prev, dd, o0, c.weights)
             j_all = np.where(np.isfinite(j_all), j_all, np.inf)
+            if not np.isfinite(j_all).any():
+                raise FloatingPointError(f"MPC {m0.name!r}: every candidate plan's predicted cost is non-finite at "
+                                         f"t = {o0.time_s:g} s (the prediction model {m0.model.name!r} diverged)")
             for b in range(n_mem):
                 j, pl = j_all[b * n:(b + 1) * n], plans[b * n:(b + 1) * n]
                 order = np.argsort(j, kind="stable")

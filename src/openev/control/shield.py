@@ -50,6 +50,8 @@ class Shield:
     def apply(self, u: np.ndarray, obs: Observation) -> tuple[np.ndarray, int]:
         c, g = self.cfg, obs.params.guards
         u = np.array(u, dtype=float)
+        if u.shape != (5,) or not np.isfinite(u).all():
+            raise ValueError(f"the shield needs 5 finite commands, got {u!r} at t = {obs.time_s:g} s")
         t_batt, t_cab, co2 = obs.t_batt_K, obs.t_cab_K, obs.co2_ppm
         cooling = bool(heatpump.is_cooling(obs.t_amb_K, obs.params.heat_pump))
         fired = 0

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
+import math
 import os
 import tempfile
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
@@ -56,12 +59,59 @@ def cache_dir() -> Path:
     return paths.cache() / "runs"
 
 
-def cached(run) -> dict | None:
-    """The cached result of ``run`` (a :class:`openev.experiments.plan.Run`), or ``None``."""
+class CacheWarning(UserWarning):
+    """A cache entry was found unusable (it is recomputed, never used)."""
+
+
+def _digest(result: dict) -> str:
+    return hashlib.sha256(json.dumps(result, sort_keys=True).encode()).hexdigest()
+
+
+def store(run, result: dict, root: Path | None = None) -> Path:
+    """Write the cache entry of ``run``: its identity, its key, the result and the result's sha256."""
+    path = Path(root or paths.cache()) / "runs" / f"{run.key()}.json"
+    atomic_write(path, {"run": dataclasses.asdict(run), "key": run.key(), "result": result,
+                        "sha256": _digest(result)})
+    return path
+
+
+def entry_problem(entry, run, metrics: tuple[str, ...]) -> str | None:
+    """Why a decoded cache entry cannot be the result of ``run`` (``None`` when it can)."""
+    if not isinstance(entry, dict) or set(entry) != {"run", "key", "result", "sha256"}:
+        return "is not a cache entry (fields run, key, result, sha256)"
+    if entry["run"] != dataclasses.asdict(run) or entry["key"] != run.key():
+        return f"belongs to another run ({entry['run']!r})"
+    res = entry["result"]
+    if not isinstance(res, dict) or entry["sha256"] != _digest(res):
+        return "does not match its checksum (edited or corrupted)"
+    missing = [m for m in metrics if m not in res]
+    if missing:
+        return f"lacks the KPIs {missing}"
+    bad = [m for m in metrics if not isinstance(res[m], (int, float)) or not math.isfinite(res[m])]
+    if bad:
+        return f"has non-finite or non-numeric KPIs {bad}"
+    if any(res.get(k) != v for k, v in entry["run"].items()):
+        return "its result's run fields differ from its identity"
+    return None
+
+
+def cached(run, metrics: tuple[str, ...] = ()) -> dict | None:
+    """The cached result of ``run`` (a :class:`openev.experiments.plan.Run`), or ``None``.
+
+    An entry that cannot be decoded, belongs to another run, fails its checksum, lacks one
+    of ``metrics`` or holds a non-finite value is reported (:class:`CacheWarning`, naming the
+    file) and treated as missing: the run is recomputed and the entry overwritten.
+    """
     f = cache_dir() / f"{run.key()}.json"
     if not f.is_file():
         return None
     try:
-        return json.loads(f.read_text())
-    except json.JSONDecodeError:  # cannot happen with atomic writes; treat as missing
+        entry = json.loads(f.read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        problem = f"cannot be decoded ({type(exc).__name__}: {exc})"
+    else:
+        problem = entry_problem(entry, run, metrics)
+    if problem is not None:
+        warnings.warn(f"run cache entry {f} {problem}; recomputing it", CacheWarning, stacklevel=2)
         return None
+    return entry["result"]

@@ -9,7 +9,10 @@ place): an interrupted sweep resumes where it stopped and never leaves a partial
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
+import threading
+import time
 from dataclasses import asdict
 from functools import lru_cache
 from pathlib import Path
@@ -19,7 +22,7 @@ import pandas as pd
 
 from .. import control, episode, metrics, models, paths, scenarios
 from ..params import PlantParams
-from .cache import atomic_write, cached
+from .cache import atomic_write, cache_dir, cached, store
 from .plan import DESIGN_STEPS, Run, plan, split_variant, variant_params
 
 RUNS_DIR = paths.RUNS
@@ -73,14 +76,19 @@ def execute_batch(runs: list[Run], trajectory_dir: Path | None = None) -> list[d
 
 
 MAX_BATCH = 16  # MPC runs decided together (larger batches gain little and balance the workers worse)
+# ... and at most this many simulated member-seconds per batch, so that a batch (the grain at which
+# results reach the cache, and so what an interrupt can lose) takes a few minutes: 9 runs of the
+# 68-min trip D, 14 of the 46-min trips, 16 of the shorter ones
+MAX_BATCH_MEMBER_S = 40_000.0
 
 
 def batches(runs: list[Run], size: int = MAX_BATCH) -> list[list[Run]]:
     """Split runs into :func:`execute_batch` tasks, the longest first.
 
     MPC runs sharing an experiment, a scenario, a prediction model and an MPC design form a group (seeds and
-    parameter variants may differ), cut into near-equal chunks of at most ``size``; every
-    rule-based run is a task of its own (it costs a few per cent of an MPC run).
+    parameter variants may differ), cut into near-equal chunks of at most ``size`` runs and
+    :data:`MAX_BATCH_MEMBER_S` simulated seconds; every rule-based run is a task of its own (it
+    costs a few per cent of an MPC run).  A run's result does not depend on its batch.
     """
     groups: dict[tuple, list[Run]] = {}
     tasks = []
@@ -90,12 +98,18 @@ def batches(runs: list[Run], size: int = MAX_BATCH) -> list[list[Run]]:
             groups.setdefault((r.experiment, r.scenario, r.model, design), []).append(r)
         else:
             tasks.append([r])
-    for g in groups.values():
-        k = -(-len(g) // size)
+    for (_, scenario, _, _), g in groups.items():
+        cap = max(1, min(size, int(MAX_BATCH_MEMBER_S // _duration(scenario))))
+        k = -(-len(g) // cap)
         cuts = np.cumsum([0] + [len(g) // k + (i < len(g) % k) for i in range(k)])
         tasks += [g[a:b] for a, b in zip(cuts[:-1], cuts[1:])]
     cost = lambda t: len(t) * (20.0 if t[0].controller == "mpc" else 1.0) * _duration(t[0].scenario)  # noqa: E731
     return sorted(tasks, key=cost, reverse=True)
+
+
+def cache_dir_has(run: Run) -> bool:
+    """Whether ``run`` has a cache entry file (quick: not validated)."""
+    return (cache_dir() / f"{run.key()}.json").is_file()
 
 
 @lru_cache(maxsize=None)
@@ -103,20 +117,79 @@ def _duration(scenario: str) -> float:
     return float(len(scenarios.get(scenario).disturbances(0, PlantParams().vehicle)))
 
 
-def _execute_and_store(runs: list[Run], root: Path) -> list[dict]:
-    """Worker task; ``root`` is the parent's cache folder (workers may outlive an environment change)."""
+_WATCHDOG: list = []
+
+
+def _end_with_parent(parent_pid: int, poll_s: float = 2.0) -> None:
+    """In a worker process: end it when the sweep's process ``parent_pid`` dies (a killed sweep must
+    not leave workers computing and writing for minutes).  Nothing happens in that process itself."""
+    if _WATCHDOG or os.getpid() == parent_pid:
+        return
+    ppid = os.getppid()
+
+    def gone() -> bool:
+        if os.getppid() != ppid:  # reparented: the process that started this one has died
+            return True
+        try:
+            os.kill(parent_pid, 0)
+        except ProcessLookupError:
+            return True
+        except PermissionError:
+            pass
+        return False
+
+    def watch():
+        while True:
+            time.sleep(poll_s)
+            if gone():
+                os._exit(1)
+
+    t = threading.Thread(target=watch, name="openev-parent-watchdog", daemon=True)
+    t.start()
+    _WATCHDOG.append(t)
+
+
+def _execute_and_store(runs: list[Run], root: Path, parent_pid: int | None = None) -> list[dict]:
+    """Worker task; ``root`` is the parent's cache folder (workers may outlive an environment change),
+    ``parent_pid`` the sweep's process (a worker ends when it dies)."""
+    if parent_pid is not None:
+        _end_with_parent(parent_pid)
     res = execute_batch(runs, Path(root) / "trajectories")
     for run, r in zip(runs, res):
-        atomic_write(Path(root) / "runs" / f"{run.key()}.json", r)
+        store(run, r, root)
     return res
 
 
+def resolve_jobs(jobs=None) -> int:
+    """The number of parallel workers: ``jobs`` if given, else ``$JOBS``, else all cores (one rule everywhere).
+
+    Raises
+    ------
+    ValueError
+        when the value is not a positive integer (``JOBS=0``, ``-1``, ``abc``).
+    """
+    raw = jobs if jobs is not None else os.environ.get("JOBS")
+    if raw is None or (isinstance(raw, str) and raw.strip() == ""):
+        return os.cpu_count() or 1
+    try:
+        n = int(raw)
+    except (TypeError, ValueError):
+        n = 0
+    if n < 1 or str(raw).strip() not in (str(n), f"+{n}"):
+        raise ValueError(f"JOBS must be a positive integer (the number of parallel workers), got {raw!r}; "
+                         "unset it to use every core")
+    return n
+
+
 def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True) -> pd.DataFrame:
-    """Execute the runs not yet cached (in parallel, in :func:`batches`) and return every run's result row."""
+    """Execute the runs not yet cached (in parallel, in :func:`batches`) and return every run's result row.
+
+    On Ctrl-C the finished runs stay cached; the message says how many and how to resume.
+    """
     from joblib import Parallel, delayed, parallel_config
 
-    jobs = jobs or int(os.environ.get("JOBS", os.cpu_count() or 1))
-    results = {r: cached(r) for r in runs}
+    jobs = resolve_jobs(jobs)
+    results = {r: cached(r, metrics.ALL_METRICS) for r in runs}
     todo = [r for r, v in results.items() if v is None]
     if todo:
         bar = None
@@ -131,14 +204,22 @@ def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True) -> 
 
         backend = get_active_backend()[0]
         cfg = {} if type(backend).__name__ != "LokyBackend" else {"backend": "loky", "inner_max_num_threads": 1}
-        with parallel_config(**cfg):
-            gen = Parallel(n_jobs=jobs, return_as="generator_unordered")(
-                delayed(_execute_and_store)(t, paths.cache()) for t in batches(todo))
-            for res in gen:
-                for r in res:
-                    results[Run(**{k: r[k] for k in Run.__dataclass_fields__})] = r
-                if bar is not None:
-                    bar.update(len(res))
+        try:
+            with parallel_config(**cfg):
+                gen = Parallel(n_jobs=jobs, return_as="generator_unordered")(
+                    delayed(_execute_and_store)(t, paths.cache(), os.getpid()) for t in batches(todo))
+                for res in gen:
+                    for r in res:
+                        results[Run(**{k: r[k] for k in Run.__dataclass_fields__})] = r
+                    if bar is not None:
+                        bar.update(len(res))
+        except KeyboardInterrupt:
+            if bar is not None:
+                bar.close()
+            done = sum(cache_dir_has(r) for r in runs)
+            print(f"\ninterrupted: {done} of {len(runs)} {runs[0].experiment} runs are cached in {cache_dir()}; "
+                  "run the same command again to resume", file=sys.stderr)
+            raise SystemExit(130) from None
         if bar is not None:
             bar.close()
     rows = [results[r] for r in runs]

@@ -34,7 +34,7 @@ from .. import paths
 from ..params import PlantParams
 from ..units import R_GAS_J_MOL_K
 from ..validation import cabin_reference as rc
-from ..vocabulary import DISTURBANCES, INPUTS, STATES
+from ..vocabulary import DISTURBANCE_RANGE, DISTURBANCES, INPUTS, STATE_RANGE, STATES
 
 MODEL_NAME = "openev_plant"
 FMU_DIR = paths.ROOT / "fmu"
@@ -45,11 +45,16 @@ N_LAYERS = 8  # battery layers of the FMU (the converged reference needs ~8, not
 
 @dataclass(frozen=True)
 class Var:
+    """One variable of the FMU: name, causality (parameter | input | output), unit, start value,
+    meaning and the admissible range the FMU enforces (``None``: unbounded)."""
+
     name: str
     causality: str  # parameter | input | output
     unit: str
     start: float | None
     description: str
+    min: float | None = None
+    max: float | None = None
 
     @property
     def variability(self) -> str:
@@ -74,8 +79,9 @@ def _param_vars(p: PlantParams) -> list[Var]:
         part = getattr(p, sub)
         for f in dataclasses.fields(part):
             if f.name in names:
+                lo, hi = f.metadata["bounds"]
                 out.append(Var(f"{sub}.{f.name}", "parameter", f.metadata["unit"], float(getattr(part, f.name)),
-                               f.metadata["doc"]))
+                               f.metadata["doc"], float(lo), float(hi)))
     return out
 
 
@@ -102,7 +108,24 @@ def _reference_vars(p: PlantParams) -> list[Var]:
     v.append(Var("ref.h_rad_W_K", "parameter", "W/K", r.cab_h_rad_W_K, "total long-wave exchange among surfaces"))
     for j, s in enumerate(rc.SURFACES):
         v.append(Var(f"ref.area_{s}", "parameter", "1", float(area[j]), f"radiative view weight of {s}"))
-    return v
+    return [dataclasses.replace(x, min=lo, max=hi) for x in v for lo, hi in [_reference_range(x, r)]]
+
+
+# the ReferenceParams field behind each directly copied reference variable (its bounds are the range)
+_REF_FIELDS = {"ref.g_int_W_K": "batt_g_int_W_K", "ref.m_mix_base_kg_s": "cab_m_mix_base_kg_s",
+               "ref.m_mix_blow": "cab_m_mix_blow", "ref.supply_front": "cab_supply_front",
+               "ref.occ_front": "cab_occ_front", "ref.air_front_share": "cab_air_front_share",
+               "ref.ua_direct_W_K": "cab_ua_direct_W_K", "ref.solar_air": "cab_solar_air",
+               "ref.h_rad_W_K": "cab_h_rad_W_K"}
+
+
+def _reference_range(v: Var, r) -> tuple[float, float | None]:
+    """Admissible range of a reference variable: its parameter's bounds, else by kind (capacities
+    positive, conductances non-negative, shares in [0, 1])."""
+    if v.name in _REF_FIELDS:
+        lo, hi = next(f.metadata["bounds"] for f in dataclasses.fields(r) if f.name == _REF_FIELDS[v.name])
+        return float(lo), float(hi)
+    return {"J/K": (1.0, None), "W/K": (0.0, None), "1": (0.0, 1.0)}[v.unit]
 
 
 FLOW_OUTPUTS = (("p_comp_W", "W"), ("p_blow_W", "W"), ("p_pump_W", "W"), ("p_hvac_W", "W"), ("p_unmet_W", "W"),
@@ -130,12 +153,14 @@ def _base_unit(unit: str) -> str:
 def variables(p: PlantParams | None = None) -> list[Var]:
     """The FMU's variable table, in value-reference order."""
     p = p or PlantParams()
-    v = [Var("n_substeps", "parameter", "1", 2.0, "Runge-Kutta steps per communication step")]
-    v += [Var(f"x0.{s}", "parameter", UNITS.get(s, "K"), None, f"initial {s}") for s in STATES]
+    v = [Var("n_substeps", "parameter", "1", 2.0, "Runge-Kutta steps per communication step (at least; "
+             "more when the step is longer than the stable internal step)", 1.0, 1000.0)]
+    v += [Var(f"x0.{s}", "parameter", UNITS.get(s, "K"), None, f"initial {s}", *STATE_RANGE[s]) for s in STATES]
     v += _param_vars(p) + _reference_vars(p)
-    v += [Var(u, "input", "1", 0.0, f"command {u}") for u in INPUTS]
-    v += [Var(d, "input", UNITS.get(d, "K"), None, f"disturbance {d}") for d in DISTURBANCES]
-    v += [Var(s, "output", UNITS.get(s, "K"), None, f"state {s} (two-node vocabulary)") for s in STATES]
+    v += [Var(u, "input", "1", 0.0, f"command {u}", 0.0, 1.0) for u in INPUTS]
+    v += [Var(d, "input", UNITS.get(d, "K"), None, f"disturbance {d}", *DISTURBANCE_RANGE[d]) for d in DISTURBANCES]
+    v += [Var(s, "output", UNITS.get(s, "K"), None, f"state {s} (two-node vocabulary)", *STATE_RANGE[s])
+          for s in STATES]
     v += [Var("t_air_front_K", "output", "K", None, "front air zone"),
           Var("t_air_rear_K", "output", "K", None, "rear air zone"),
           Var("t_core_max_K", "output", "K", None, "hottest battery layer")]
@@ -157,7 +182,8 @@ def _start(v: Var) -> float:
 
 def guid(vars_: list[Var]) -> str:
     """The FMU's GUID: the sha256 of the variable table (names, causalities, units, start values) as a UUID."""
-    h = hashlib.sha256("\n".join(f"{i}|{v.name}|{v.causality}|{v.unit}|{_start(v)!r}" for i, v in enumerate(vars_))
+    h = hashlib.sha256("\n".join(f"{i}|{v.name}|{v.causality}|{v.unit}|{_start(v)!r}|{v.min!r}|{v.max!r}"
+                                  for i, v in enumerate(vars_))
                        .encode()).hexdigest()
     return "{" + f"{h[:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}" + "}"
 
@@ -175,6 +201,15 @@ def header(vars_: list[Var]) -> str:
     lines += [f"#define {_c_name(v.name)} {i}" for i, v in enumerate(vars_)]
     lines.append("static const double VAR_START[N_VARS] = {")
     lines += [f"    {_start(v)!r},  /* {v.name} */" for v in vars_]
+    lines += ["};", "static const double VAR_MIN[N_VARS] = {"]
+    lines += [f"    {'-HUGE_VAL' if v.min is None else repr(v.min)},  /* {v.name} */" for v in vars_]
+    lines += ["};", "static const double VAR_MAX[N_VARS] = {"]
+    lines += [f"    {'HUGE_VAL' if v.max is None else repr(v.max)},  /* {v.name} */" for v in vars_]
+    lines += ["};", "/* 0 parameter (fixed after initialisation), 1 input, 2 output */",
+              "static const int VAR_KIND[N_VARS] = {"]
+    lines += [f"    {('parameter', 'input', 'output').index(v.causality)},  /* {v.name} */" for v in vars_]
+    lines += ["};", "static const char *const VAR_NAME[N_VARS] = {"]
+    lines += [f'    "{v.name}",' for v in vars_]
     lines += ["};", "#endif", ""]
     return "\n".join(lines)
 
@@ -196,8 +231,9 @@ def model_description(vars_: list[Var]) -> str:
         if v.causality == "parameter":
             attrs += ' initial="exact"'
         start = f' start="{_start(v)!r}"' if v.causality in ("parameter", "input") else ""
+        rng = (f' min="{v.min!r}"' if v.min is not None else "") + (f' max="{v.max!r}"' if v.max is not None else "")
         out.append(f'    <ScalarVariable {attrs} description="{escape(v.description, {chr(34): "&quot;"})}">'
-                   f'<Real unit="{escape(v.unit)}"{start}/></ScalarVariable>')
+                   f'<Real unit="{escape(v.unit)}"{rng}{start}/></ScalarVariable>')
     out += ["  </ModelVariables>", "  <ModelStructure>", "    <Outputs>"]
     out += [f'      <Unknown index="{i + 1}"/>' for i, v in enumerate(vars_) if v.causality == "output"]
     out += ["    </Outputs>", "    <InitialUnknowns>"]

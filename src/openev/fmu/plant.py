@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shutil
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +41,8 @@ class FMUPlant:
             raise ValueError(f"{fmu} was built from another variable table or other default parameters "
                              f"(GUID {md.guid} vs {guid(variables())}): rebuild it with `make fmu`")
         self._dir = tempfile.mkdtemp(prefix="openev_fmu_")
+        # the unpacked FMU is removed when the plant is closed or garbage-collected, or at exit
+        self._cleanup = weakref.finalize(self, shutil.rmtree, self._dir, True)
         unzip = extract(str(fmu), unzipdir=self._dir)
         self._slave = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=MODEL_NAME, instanceName="plant")
         self._slave.instantiate()
@@ -112,11 +116,10 @@ class FMUPlant:
         return xs, {c: flows[:, names.index(c)] for c in FLOW_COLUMNS}
 
     def close(self) -> None:
-        import shutil
-
+        """Free the FMU instance and remove its unpacked folder (idempotent)."""
         try:
             self._slave.terminate()
             self._slave.freeInstance()
         except Exception:  # noqa: BLE001 (already freed)
             pass
-        shutil.rmtree(self._dir, ignore_errors=True)
+        self._cleanup()
