@@ -1,13 +1,15 @@
 """Gate bookkeeping: every gate check records what it measured against its threshold.
 
-At the end of the session the records are printed one line per gate and merged into
-``results/gates.csv`` (rows of gates that did not run are kept), from which the paper's
-gate statement is generated.
+At the end of the session the records are printed one line per gate.  Only a full gate run
+(every ``test_g*.py`` collected, nothing deselected, not stopped early: ``make gates`` or
+``make test``) writes ``results/gates.csv`` and the paper's gate statement generated from it;
+a partial run (one file, ``-k``, ``-x`` stopping) leaves the committed gate table alone.
 """
 
 from __future__ import annotations
 
 import csv
+from pathlib import Path
 
 import pytest
 
@@ -16,6 +18,20 @@ from openev import paths
 GATE_FILE = paths.RESULTS / "gates.csv"
 FIELDS = ["gate", "check", "claim", "measured", "threshold", "passed"]
 _records: list[dict] = []
+_deselected: list = []
+
+
+def pytest_deselected(items):
+    _deselected.extend(items)
+
+
+def full_gate_run(session) -> bool:
+    """Whether this session ran every gate file in full (so it may rewrite the committed gate table)."""
+    here = Path(__file__).parent
+    files = {p.name for p in here.glob("test_g*.py")}
+    ran = {Path(str(i.fspath)).name for i in session.items if Path(str(i.fspath)).parent == here}
+    skipped = any(Path(str(i.fspath)).parent == here for i in _deselected)
+    return ran == files and not skipped and not session.shouldstop and not session.shouldfail
 
 
 @pytest.fixture
@@ -53,15 +69,9 @@ def pytest_terminal_summary(terminalreporter):
 
 
 def pytest_sessionfinish(session):
-    if not _records:
-        return
-    old = []
-    if GATE_FILE.is_file():
-        with open(GATE_FILE, newline="") as fh:
-            old = list(csv.DictReader(fh))
-    ran = {(r["gate"], r["check"]) for r in _records}  # a partial run replaces only the checks it made
-    rows = [r for r in old if (r["gate"], r["check"]) not in ran] + _records
-    rows.sort(key=lambda r: (r["gate"], r["check"]))
+    if not _records or not full_gate_run(session):
+        return  # a partial gate run never rewrites the committed gate table
+    rows = sorted(_records, key=lambda r: (r["gate"], r["check"]))
     GATE_FILE.parent.mkdir(parents=True, exist_ok=True)
     with open(GATE_FILE, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=FIELDS, lineterminator="\n")

@@ -2,6 +2,7 @@
 SOC rollouts obey the nominal conservation laws exactly (<= 1e-9 relative) and its 40-step
 rollout RMSE beats black-box and Koopman on every observed state."""
 
+import numpy as np
 import pytest
 
 from openev import models, vocabulary
@@ -34,12 +35,12 @@ def test_sciml_is_exact_on_the_conserved_quantities(gate, scores):
 
 def test_sciml_beats_blackbox_and_koopman_on_every_state(gate, scores):
     cols = [f"rmse_{n}" for n in vocabulary.OBSERVED]
-    margins = {c: min(scores.loc[m, c] for m in ("blackbox", "koopman")) / max(scores.loc["sciml", c], 1e-300)
-               for c in cols}
-    worst = min(margins, key=margins.get)
-    detail = ", ".join(f"{c.removeprefix('rmse_')} x{margins[c]:.3g}" for c in cols)
-    ok = gate("G08", "OOD 40-step RMSE: best baseline / Sci-ML, worst state", CLAIM,
+    best = {c: min(scores.loc[m, c] for m in ("blackbox", "koopman")) for c in cols}
+    margins = {c: best[c] / scores.loc["sciml", c] if scores.loc["sciml", c] > 0 else float("inf") for c in cols}
+    detail = ", ".join(f"{c.removeprefix('rmse_')} x{margins[c]:.3g}" if np.isfinite(margins[c])
+                       else f"{c.removeprefix('rmse_')} exact (best baseline {best[c]:.3g})" for c in cols)
+    ok = gate("G08", "OOD 40-step RMSE: best baseline / Sci-ML per state", CLAIM,
               f"{detail}; overall {scores.loc['sciml', 'overall']:.4f} vs {scores.loc['blackbox', 'overall']:.3f} "
               f"(black-box), {scores.loc['koopman', 'overall']:.3f} (Koopman)", "> 1 on every state",
               all(v > 1.0 for v in margins.values()))
-    assert ok, f"worst {worst}"
+    assert ok, f"worst {min(margins, key=margins.get)}"

@@ -356,3 +356,15 @@ def test_verify_all_reports_every_bad_input(tmp_path):
     with pytest.raises(manifest.DataIntegrityError, match="2 of 2 inputs failed") as exc:
         manifest.verify_all(m)
     assert all(n in str(exc.value) for n in names)
+
+
+def test_a_partial_gate_run_leaves_the_committed_gate_table_alone():
+    before = [(p, p.read_bytes()) for p in (paths.RESULTS / "gates.csv", paths.TABLES / "tab13_gates.tex",
+                                            paths.VALUES / "gates.tex")]
+    res = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          str(paths.ROOT / "tests" / "gates" / "test_g07_comfort.py")],
+                         cwd=paths.ROOT, capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout[-2000:]
+    assert "G07 PASS" in res.stdout
+    for p, content in before:
+        assert p.read_bytes() == content, p
