@@ -93,7 +93,8 @@ $(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
 
 # closed-loop experiments: cached runs (.cache/runs) -> results/runs/<experiment>.csv; they
 # need the trained prediction models of notebook 07, and notebooks 09-11 read them
-RUNS := results/runs/main.csv results/runs/ablation.csv results/runs/sensitivity.csv results/runs/heldout.csv
+RUNS := results/runs/main.csv results/runs/ablation.csv results/runs/sensitivity.csv results/runs/heldout.csv \
+        results/runs/fmu.csv
 # (a stamp per experiment records that its CSV is up to date: openev leaves an unchanged CSV's
 # mtime alone, so notebooks 09-11 do not rerun, and the stamp keeps make from asking again)
 $(NB_STAMPS)/runs_%.done: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
@@ -107,7 +108,11 @@ $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
 $(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
 # notebook 08 also reads the committed results/runs/design.csv and design_check.csv, which only `make design` rewrites
 $(NB_STAMPS)/08_controllers.done: $(NB_STAMPS)/07_surrogates.done
-$(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv
+# the claims table reads every value file: it comes last
+$(NB_STAMPS)/13_claims.done: $(filter-out $(NB_STAMPS)/13_claims.done,$(NB_DONE)) paper/claims.csv
+# the fmu experiment steps the C plant
+$(NB_STAMPS)/runs_fmu.done: $(FMU)
+$(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv results/runs/fmu.csv
 
 experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
 

@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--trajectory-dir", default=None, help="also write the 1 s frame here (csv.gz)")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("reproduce", help="run (or take from the cache) the paper's closed-loop experiments")
-    p.add_argument("experiments", nargs="*", default=["main", "ablation", "sensitivity", "heldout"])
+    p.add_argument("experiments", nargs="*", default=["main", "ablation", "sensitivity", "heldout", "fmu"],
+                   help="main, ablation, sensitivity, heldout, fmu (default: these five; design and design_check: make design)")
     p.add_argument("--jobs", default=None, help="parallel workers, a positive integer (default $JOBS or all cores)")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("evaluate", help="score your controller on the benchmark like the paper's controllers")

@@ -11,7 +11,8 @@ compared on the same seed sees the same disturbances.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+import json
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -190,6 +191,15 @@ def get(key: str) -> Scenario:
         return SCENARIOS[key]
     except KeyError:
         raise KeyError(f"unknown scenario {key!r}; choose one of {list(SCENARIOS)}") from None
+
+
+def definition_digest(key: str) -> str:
+    """sha256 of a scenario's full definition (every field, weather and noise included).
+
+    Part of each run's cache key, so a scenario redefined under the same key is rerun
+    rather than served from the cache."""
+    blob = json.dumps(asdict(get(key)), sort_keys=True, default=repr)
+    return hashlib.sha256(blob.encode()).hexdigest()
 
 
 def table() -> pd.DataFrame:

@@ -1,4 +1,8 @@
+import dataclasses
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -6,7 +10,7 @@ import pytest
 
 from openev import control, scenarios
 from openev import experiments as ex
-from openev.experiments import runner
+from openev.experiments import cache, runner
 from openev.params import PlantParams
 
 P = PlantParams()
@@ -23,6 +27,9 @@ def test_plans_have_the_papers_sizes():
     prior = [r for r in held if r.variant == f"design:{ex.HELDOUT_PRIOR}"]  # on the fresh and the evaluation seeds
     assert {r.seed for r in prior} == fresh | set(ex.MAIN_SEEDS)
     assert list(ex.DESIGN_STEPS)[-2] == ex.HELDOUT_PRIOR  # the design just before the last step
+    fmu = ex.plan("fmu")
+    assert len(fmu) == 6 * 2 and {r.seed for r in fmu} == set(ex.FMU_SEEDS)
+    assert set(ex.EXPERIMENTS) == {"main", "ablation", "sensitivity", "design", "design_check", "heldout", "fmu"}
     with pytest.raises(ValueError, match="unknown experiment"):
         ex.plan("everything")
 
@@ -44,6 +51,32 @@ def test_keys_change_with_every_field():
               ex.Run("main", "A", "mpc", "oracle", "nominal", 0), ex.Run("x", "A", "mpc", "sciml", "nominal", 0)]
     assert len({a.key()} | {o.key() for o in others}) == 5
     assert a.key() == ex.Run("main", "A", "mpc", "sciml", "nominal", 0).key()
+    # only the fmu experiment's keys depend on the C plant's sources
+    assert cache.code_version(fmu=True) != cache.code_version() and "fmu_source" not in cache.run_inputs()
+
+
+def test_a_redefined_scenario_gets_new_keys(monkeypatch):
+    a = ex.Run("main", "A", "rule_based", "", "nominal", 0)
+    before = a.key()
+    redefined = dataclasses.replace(scenarios.get("A"), n_occ=scenarios.get("A").n_occ + 1)
+    monkeypatch.setitem(scenarios.SCENARIOS, "A", redefined)
+    assert a.key() != before
+
+
+def test_the_run_key_covers_every_module_a_run_executes():
+    """The static import closure behind the key's code hash holds every openev module a run loads."""
+    code = (
+        "import sys, json\n"
+        "import openev.experiments as ex\n"
+        "ex.execute(ex.Run('fmu', 'A', 'mpc', 'sciml', 'nominal', 0))\n"
+        "ex.execute(ex.Run('main', 'C', 'rule_based', '', 'battery.r0_ref_ohm*0.8', 0))\n"
+        "print(json.dumps(sorted(m.__file__ for n, m in sys.modules.items()"
+        " if n.split('.')[0] == 'openev' and getattr(m, '__file__', None))))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    loaded = {Path(f).resolve() for f in json.loads(out.stdout.strip().splitlines()[-1])}
+    closure = {f.resolve() for f in cache.run_code_files()}
+    assert loaded <= closure, sorted(str(f) for f in loaded - closure)
+    assert not {f.name for f in closure} & {"report.py", "derived.py", "cli.py", "bmw.py", "energyplus.py"}
 
 
 def test_runs_are_cached_resumed_and_identical_for_any_jobs(tmp_path, monkeypatch):

@@ -24,7 +24,7 @@ LAYERS = {
     "control": 6, "fmu": 6,
     "episode": 7,
     "env": 8, "experiments": 8,
-    "evaluate": 9, "bench": 9,
+    "evaluate": 9, "bench": 9, "derived": 9,
     "cli": 10,
 }
 PKG = Path(openev.__file__).parent

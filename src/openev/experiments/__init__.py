@@ -47,6 +47,11 @@ Experiments
                  seeds 200-229 that no design step saw: rule-based, the paper's MPC and the
                  design before the last step (``design:heat_floor``, also on the evaluation
                  seeds, where it was first run)
+``fmu``          both controllers closing the loop on the independent C plant (the FMU,
+                 stepped with FMPy), six scenarios x seed 0; its cache key adds the C sources
+``<experiment>.inputs.json`` beside each ``results/runs/<experiment>.csv`` records the sha256 of
+every input its runs depend on and of the CSV itself; gate G13 fails when they are not the
+current ones (:func:`provenance_problems`).
 """
 
 from .analysis import gains, sensitivity_cells, statistics
@@ -57,8 +62,11 @@ from .plan import (
                    DESIGN_CHECK_STEPS,
                    DESIGN_SEEDS,
                    DESIGN_STEPS,
+                   EXPERIMENTS,
                    FACTORS,
                    FIRST_WEIGHTS,
+                   FMU_EXPERIMENT,
+                   FMU_SEEDS,
                    HELDOUT_PRIOR,
                    HELDOUT_SCENARIO,
                    HELDOUT_SEEDS,
@@ -82,15 +90,19 @@ from .runner import (
                    execute_batch,
                    load,
                    make_controller,
+                   provenance,
+                   provenance_path,
+                   provenance_problems,
                    reproduce,
                    run_all,
                    tidy,
                    write,
 )
 
-__all__ = ["ABLATION_SEEDS", "DESIGN_CHECK_SEEDS", "DESIGN_CHECK_STEPS", "DESIGN_SEEDS", "DESIGN_STEPS", "FACTORS",
-           "FIRST_WEIGHTS", "HELDOUT_PRIOR", "HELDOUT_SCENARIO", "HELDOUT_SEEDS", "MAIN_SEEDS", "MAX_BATCH",
-           "MODELS", "RUNS_DIR", "Run", "SENSITIVITY_GUARDS", "SENSITIVITY_PARAMS", "SENSITIVITY_SEEDS",
-           "SENSITIVITY_VARIANTS", "batches", "cache_dir", "code_version", "execute", "execute_batch", "gains",
-           "load", "make_controller", "parameter_value", "plan", "reproduce", "run_all", "sensitivity_cells",
-           "split_variant", "statistics", "tidy", "variant_params", "write"]
+__all__ = ["ABLATION_SEEDS", "DESIGN_CHECK_SEEDS", "DESIGN_CHECK_STEPS", "DESIGN_SEEDS", "DESIGN_STEPS",
+           "EXPERIMENTS", "FACTORS", "FIRST_WEIGHTS", "FMU_EXPERIMENT", "FMU_SEEDS", "HELDOUT_PRIOR",
+           "HELDOUT_SCENARIO", "HELDOUT_SEEDS", "MAIN_SEEDS", "MAX_BATCH", "MODELS", "RUNS_DIR", "Run",
+           "SENSITIVITY_GUARDS", "SENSITIVITY_PARAMS", "SENSITIVITY_SEEDS", "SENSITIVITY_VARIANTS", "batches",
+           "cache_dir", "code_version", "execute", "execute_batch", "gains", "load", "make_controller",
+           "parameter_value", "plan", "provenance", "provenance_path", "provenance_problems", "reproduce", "run_all",
+           "sensitivity_cells", "split_variant", "statistics", "tidy", "variant_params", "write"]

@@ -69,6 +69,10 @@ DESIGN_CHECK_SEEDS = DESIGN_SEEDS[:1]
 HELDOUT_SCENARIO = "D"
 HELDOUT_PRIOR = "heat_floor"  # the design before the last step
 HELDOUT_SEEDS = tuple(range(200, 230))
+# the closed loop on the independent C plant (FMI 2.0, stepped with FMPy): both controllers, every scenario
+FMU_EXPERIMENT = "fmu"
+FMU_SEEDS = (0,)
+EXPERIMENTS = ("main", "ablation", "sensitivity", "design", "design_check", "heldout", FMU_EXPERIMENT)
 
 
 @dataclass(frozen=True)
@@ -81,8 +85,10 @@ class Run:
     seed: int
 
     def key(self) -> str:
-        """Cache key: the run's fields and :func:`openev.experiments.cache.code_version`."""
-        blob = json.dumps(asdict(self), sort_keys=True) + code_version()
+        """Cache key: the run's fields, its scenario's definition and :func:`openev.experiments.cache.code_version`
+        (with the C plant's sources for the ``fmu`` experiment)."""
+        blob = (json.dumps(asdict(self), sort_keys=True) + scenarios.definition_digest(self.scenario)
+                + code_version(fmu=self.experiment == FMU_EXPERIMENT))
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
@@ -120,7 +126,7 @@ def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
 
 
 def plan(experiment: str) -> list[Run]:
-    """Every run of an experiment (``main``, ``ablation``, ``sensitivity``, ``design``, ``design_check``, ``heldout``)."""
+    """Every run of an experiment (one of :data:`EXPERIMENTS`)."""
     keys = list(scenarios.SCENARIOS)
     if experiment == "main":
         return [Run("main", s, c, m, "nominal", seed) for s in keys for seed in MAIN_SEEDS
@@ -144,7 +150,10 @@ def plan(experiment: str) -> list[Run]:
         return ([Run("heldout", sc, c, m, v, seed) for seed in HELDOUT_SEEDS
                  for c, m, v in (("rule_based", "", "nominal"), ("mpc", "sciml", "nominal"), ("mpc", "sciml", prior))]
                 + [Run("heldout", sc, "mpc", "sciml", prior, seed) for seed in MAIN_SEEDS])
-    raise ValueError(f"unknown experiment {experiment!r}; choose main, ablation, sensitivity, design, design_check or heldout")
+    if experiment == FMU_EXPERIMENT:
+        return [Run(FMU_EXPERIMENT, s, c, m, "nominal", seed) for s in keys for seed in FMU_SEEDS
+                for c, m in (("rule_based", ""), ("mpc", "sciml"))]
+    raise ValueError(f"unknown experiment {experiment!r}; choose one of {list(EXPERIMENTS)}")
 
 
 def parameter_value(variant: str) -> float:

@@ -8,6 +8,8 @@ place): an interrupted sweep resumes where it stopped and never leaves a partial
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import sys
 import tempfile
@@ -20,10 +22,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import control, episode, metrics, models, paths, scenarios
+from .. import control, episode, fmu, metrics, models, paths, scenarios
 from ..params import PlantParams
-from .cache import atomic_write, cache_dir, cached, store
-from .plan import DESIGN_STEPS, Run, plan, split_variant, variant_params
+from .cache import atomic_write, cache_dir, cached, run_inputs, store
+from .plan import DESIGN_STEPS, FMU_EXPERIMENT, Run, plan, split_variant, variant_params
 
 RUNS_DIR = paths.RUNS
 
@@ -60,12 +62,20 @@ def execute_batch(runs: list[Run], trajectory_dir: Path | None = None) -> list[d
     """
     if len({r.scenario for r in runs}) != 1:
         raise ValueError("execute_batch: the runs must share one scenario")
+    if len({r.experiment == FMU_EXPERIMENT for r in runs}) != 1:
+        raise ValueError("execute_batch: the runs must share one plant (the FMU or the Python plant)")
     sc = scenarios.get(runs[0].scenario)
     pp = [variant_params(r.variant) for r in runs]
     ctrls = [make_controller(r) for r in runs]
     fcs = [control.Forecaster(horizon=control.MPCConfig().horizon) for _ in runs]
-    done = episode.run_episodes(sc, ctrls, [r.seed for r in runs], params=[p for p, _ in pp],
-                                controller_params=[c for _, c in pp], forecasters=fcs)
+    # the fmu experiment closes the loop on the independent C plant (one FMU instance per run)
+    plants = [fmu.FMUPlant(p) for p, _ in pp] if runs[0].experiment == FMU_EXPERIMENT else None
+    try:
+        done = episode.run_episodes(sc, ctrls, [r.seed for r in runs], plant_models=plants, params=[p for p, _ in pp],
+                                    controller_params=[c for _, c in pp], forecasters=fcs)
+    finally:
+        for pl in plants or ():
+            pl.close()
     out = []
     for run, (frame, kpi) in zip(runs, done):
         shield = frame["ctrl_shield"].fillna(0).to_numpy() if "ctrl_shield" in frame else np.zeros(len(frame))
@@ -234,17 +244,64 @@ def tidy(df: pd.DataFrame) -> pd.DataFrame:
     return long.sort_values(ids + ["metric"], kind="stable").reset_index(drop=True)
 
 
-def write(experiment: str, df: pd.DataFrame) -> Path:
-    """Write ``results/runs/<experiment>.csv`` (tidy); an unchanged file keeps its mtime."""
-    RUNS_DIR.mkdir(parents=True, exist_ok=True)
-    path = RUNS_DIR / f"{experiment}.csv"
-    text = tidy(df).to_csv(index=False, lineterminator="\n", float_format="%.10g")
+def _write_if_changed(path: Path, text: str) -> Path:
     if path.is_file() and path.read_text() == text:
         return path  # unchanged: keep the mtime, so make does not rerun what depends on it
-    fd, tmp = tempfile.mkstemp(dir=RUNS_DIR, suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
     os.close(fd)
     Path(tmp).write_text(text)
     os.replace(tmp, path)
+    return path
+
+
+def provenance_path(experiment: str) -> Path:
+    """``results/runs/<experiment>.inputs.json``: what the committed CSV of an experiment was produced from."""
+    return RUNS_DIR / f"{experiment}.inputs.json"
+
+
+def provenance(experiment: str, csv_text: str) -> dict:
+    """The inputs record of an experiment's CSV: the sha256 of each input its runs depend on
+    (:func:`openev.experiments.cache.run_inputs`), of each scenario's definition, and of the CSV itself."""
+    runs = plan(experiment)
+    return {"experiment": experiment, "runs": len(runs),
+            "inputs": run_inputs(fmu=experiment == FMU_EXPERIMENT),
+            "scenarios": {s: scenarios.definition_digest(s) for s in sorted({r.scenario for r in runs})},
+            "csv_sha256": hashlib.sha256(csv_text.encode()).hexdigest()}
+
+
+def provenance_problems(experiment: str) -> list[str]:
+    """Why the committed ``results/runs/<experiment>.csv`` may not be this code's result on these inputs.
+
+    Empty when its inputs record exists, names the current inputs, and hashes the CSV as committed.
+    """
+    csv_path, rec_path = RUNS_DIR / f"{experiment}.csv", provenance_path(experiment)
+    if not csv_path.is_file():
+        return [f"{csv_path.name} is missing"]
+    if not rec_path.is_file():
+        return [f"{rec_path.name} is missing (the CSV was not written by the run engine)"]
+    rec = json.loads(rec_path.read_text())
+    now = provenance(experiment, csv_path.read_text())
+    out = []
+    if rec.get("csv_sha256") != now["csv_sha256"]:
+        out.append(f"{csv_path.name} differs from the file its runs produced (sha256 "
+                   f"{now['csv_sha256'][:12]}, recorded {str(rec.get('csv_sha256'))[:12]}): edited by hand?")
+    for group in ("inputs", "scenarios"):
+        for name in sorted(set(now[group]) | set(rec.get(group, {}))):
+            if rec.get(group, {}).get(name) != now[group].get(name):
+                out.append(f"{group[:-1]} {name!r} changed since {csv_path.name} was produced: run `make reproduce`"
+                           + (" and `make design`" if experiment.startswith("design") else ""))
+    if rec.get("runs") != now["runs"]:
+        out.append(f"{csv_path.name} holds {rec.get('runs')} runs, the plan {now['runs']}")
+    return out
+
+
+def write(experiment: str, df: pd.DataFrame) -> Path:
+    """Write ``results/runs/<experiment>.csv`` (tidy) and its inputs record; an unchanged file keeps its mtime."""
+    RUNS_DIR.mkdir(parents=True, exist_ok=True)
+    path = RUNS_DIR / f"{experiment}.csv"
+    text = tidy(df).to_csv(index=False, lineterminator="\n", float_format="%.10g")
+    _write_if_changed(path, text)
+    _write_if_changed(provenance_path(experiment), json.dumps(provenance(experiment, text), indent=1, sort_keys=True) + "\n")
     return path
 
 
@@ -260,7 +317,8 @@ def load(experiment: str) -> pd.DataFrame:
     return wide
 
 
-def reproduce(experiments=("main", "ablation", "sensitivity", "heldout"), jobs: int | None = None) -> dict[str, Path]:
+def reproduce(experiments=("main", "ablation", "sensitivity", "heldout", FMU_EXPERIMENT),
+              jobs: int | None = None) -> dict[str, Path]:
     """Run (or take from the cache) every experiment and write ``results/runs/<name>.csv``."""
     out = {}
     for e in experiments:
