@@ -21,16 +21,17 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from openev import control, episode, report, scenarios
+from openev import control, derived, episode, report, scenarios
 from openev.units import k_to_c
 
 SEEDS = range(15)
-table = scenarios.table()
+table = derived.scenario_table()  # reader names: cycles in driving order, weather in words and units
+table["duration_min"] = table.duration_s / 60.0
 report.save_table(
     table, "tab03_scenarios",
-    display=table[["label", "cycles", "duration_s", "weather", "n_occ", "t_air0_C", "t_batt0_C", "clo"]],
-    formats={"duration_s": ".0f", "t_air0_C": ".0f", "t_batt0_C": ".0f", "clo": ".1f"},
-    tex_columns={"label": "Scenario", "cycles": "Cycles", "duration_s": "Duration [s]", "weather": "Weather",
+    display=table[["label", "cycles", "duration_min", "weather", "n_occ", "t_air0_C", "t_batt0_C", "clo"]],
+    formats={"duration_min": ".0f", "t_air0_C": ".0f", "t_batt0_C": ".0f", "clo": ".1f"}, raw_latex=("cycles", "weather"),
+    tex_columns={"label": "Scenario", "cycles": "Cycles", "duration_min": "Duration [min]", "weather": "Weather",
                  "n_occ": "Occ.", "t_air0_C": r"$T_{cab,0}$ [$^\circ$C]", "t_batt0_C": r"$T_{batt,0}$ [$^\circ$C]",
                  "clo": "clo"},
 )
@@ -75,7 +76,8 @@ frames = {}
 for s_batt in (0.2, 0.8):
     frames[s_batt], _ = episode.run_episode(sc, control.ConstantController([1.0, 1.0, 1.0, 0.1, s_batt]), seed=0)
 
-fig, axes = plt.subplots(1, 4, figsize=(15, 3.4))
+fig, axes = report.figure(2, 2, height_in=4.4, sharex=True)
+axes = axes.ravel()
 for s_batt, fr in frames.items():
     t = fr.time_s / 60
     lab = f"$s_{{batt}}$ = {s_batt}"
@@ -83,13 +85,13 @@ for s_batt, fr in frames.items():
     axes[1].plot(t, k_to_c(fr.t_batt_K), label=lab)
     axes[2].plot(t, fr.grad_K, label=lab)
     axes[3].plot(t, fr.pmv.clip(-3, 3), label=lab)
-for ax, yl in zip(axes, [r"cabin air [$^\circ$C]", r"pack $T_{batt}$ [$^\circ$C]",
-                         r"gradient $T_{core}-T_{surf}$ [K]", "PMV (clipped to ±3)"]):
-    ax.set_xlabel("time [min]")
+for i, (ax, yl) in enumerate(zip(axes, [r"cabin air [$^\circ$C]", r"pack $T_{batt}$ [$^\circ$C]",
+                                         r"gradient $T_{core}-T_{surf}$ [K]", "PMV (clipped to ±3)"])):
+    if i >= 2:
+        ax.set_xlabel("time [min]")
     ax.set_ylabel(yl)
     ax.grid(alpha=0.3)
 axes[0].legend()
-fig.suptitle("One compressor, two loads: scenario E open loop", y=1.02)
 fig.tight_layout()
 report.save_figure(fig, "fig02_open_loop")
 

@@ -21,7 +21,6 @@
 # `results/values/cabin_reference.tex`.
 
 # %%
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
@@ -67,24 +66,26 @@ report.save_table(tab, "tab05_cabin_reference",
 tab
 
 # %%
-fig, axes = plt.subplots(2, 3, figsize=(14, 6), sharex="col", gridspec_kw={"height_ratios": [3, 1.3]})
+fig, axes = report.figure(2, 3, height_in=3.6, sharex="col", gridspec_kw={"height_ratios": [3, 1.3]})
 for j, r in enumerate(res):
     tr = r["trajectories"]
     t = np.arange(len(tr["ref_air"])) / (3600 if r["case"] == "soak" else 60)
     ax = axes[0, j]
     ax.plot(t, k_to_c(tr["ref"][:, 0]), color="0.6", lw=0.8, label="8-node front air")
     ax.plot(t, k_to_c(tr["ref"][:, 1]), color="0.6", lw=0.8, ls="--", label="8-node rear air")
-    ax.plot(t, k_to_c(tr["ref_air"]), "k", lw=2, label="8-node mean air")
+    ax.plot(t, k_to_c(tr["ref_air"]), "k", lw=1.6, label="8-node mean air")
     ax.plot(t, k_to_c(tr["two_node"][:, 0]), "C0", lw=1.5, label="two-node (plant)")
-    ax.plot(t, k_to_c(tr["one_node"]), "C3", lw=1.2, label="one-node")
-    ax.set(title=r["label"] + (" [held out]" if not r["identification"] else ""), ylabel=r"$T_{cab}$ [$^\circ$C]")
+    ax.plot(t, k_to_c(tr["one_node"]), "C3", lw=1.0, label="one-node")
+    ax.set(title=r["label"].replace(" (", "\n(") + (" [held out]" if not r["identification"] else ""))
+    if j == 0:
+        ax.set_ylabel(r"$T_{cab}$ [$^\circ$C]")
     axes[1, j].plot(t, tr["two_node"][:, 0] - tr["ref_air"], "C0", label="two-node")
     axes[1, j].plot(t, tr["one_node"] - tr["ref_air"], "C3", label="one-node")
     axes[1, j].axhline(0, color="k", lw=0.5)
-    axes[1, j].set(xlabel="time [h]" if r["case"] == "soak" else "time [min]", ylabel="error [K]")
+    axes[1, j].set(xlabel="time [h]" if r["case"] == "soak" else "time [min]", ylabel="error [K]" if j == 0 else "")
     for ax in axes[:, j]:
         ax.grid(alpha=0.3)
-axes[0, 0].legend(fontsize=7)
+axes[0, 1].legend(loc="upper right")
 fig.tight_layout()
 report.save_figure(fig, "fig05_cabin_reference")
 

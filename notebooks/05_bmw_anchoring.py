@@ -19,7 +19,6 @@
 # `results/figures/fig06_bmw.{pdf,png}`, `results/values/bmw.tex`.
 
 # %%
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
@@ -32,17 +31,19 @@ grouped, seasons = bmw.grouped_splits(B.trips), bmw.season_splits(B.trips)
 bat = pd.concat([bmw.battery_holdout(B, grouped).assign(protocol="trip-grouped 5-fold"),
                  bmw.battery_holdout(B, seasons).assign(protocol="leave-one-season-out")], ignore_index=True)
 pool = bmw.pooled(bat[bat.protocol.str.startswith("trip")])
-cols = ["protocol", "split", "n_test", "rmse_two_state_K", "rmse_relaxation_K", "rmse_persistence_K",
-        "fit_r0_ref_ohm", "fit_r0_ea_J_mol", "fit_ha_W_K", "at_bound"]
+cols = ["protocol", "split", "n_test", "rmse_two_state_K", "rmse_plant_params_K", "rmse_relaxation_K",
+        "rmse_persistence_K", "fit_r0_ref_ohm", "fit_r0_ea_J_mol", "fit_ha_W_K", "at_bound"]
 tab = bat[cols].copy()
 tab["fit_r0_ea_J_mol"] /= 1e3
-tab.loc[len(tab)] = ["trip-grouped 5-fold", "pooled", len(B.trips), pool["rmse_two_state_K"], pool["rmse_relaxation_K"],
-                     pool["rmse_persistence_K"], np.nan, np.nan, np.nan, ""]
+tab.loc[len(tab)] = ["trip-grouped 5-fold", "pooled", len(B.trips), pool["rmse_two_state_K"], pool["rmse_plant_params_K"],
+                     pool["rmse_relaxation_K"], pool["rmse_persistence_K"], np.nan, np.nan, np.nan, ""]
 report.save_table(tab, "tab06_bmw_battery",
-                  formats={"rmse_two_state_K": ".2f", "rmse_relaxation_K": ".2f", "rmse_persistence_K": ".2f",
+                  formats={"rmse_two_state_K": ".2f", "rmse_plant_params_K": ".2f", "rmse_relaxation_K": ".2f",
+                           "rmse_persistence_K": ".2f",
                            "fit_r0_ref_ohm": ".3f", "fit_r0_ea_J_mol": ".1f", "fit_ha_W_K": ".1f"},
                   tex_columns={"protocol": "Protocol", "split": "Held out", "n_test": "trips",
-                               "rmse_two_state_K": "two-state [K]", "rmse_relaxation_K": "relaxation [K]",
+                               "rmse_two_state_K": "two-state, refitted [K]",
+                               "rmse_plant_params_K": "plant's parameters [K]", "rmse_relaxation_K": "relaxation [K]",
                                "rmse_persistence_K": "persistence [K]", "fit_r0_ref_ohm": r"$R_0$ [$\Omega$]",
                                "fit_r0_ea_J_mol": "$E_a$ [kJ/mol]", "fit_ha_W_K": "$hA$ [W/K]", "at_bound": "at bound"})
 tab
@@ -85,35 +86,52 @@ ctab
 pred_b = bmw.heldout_predictions(B, grouped, "battery")
 pred_c = bmw.heldout_predictions(B, grouped, "cabin")
 valid_c = bmw.cabin_valid(B)
-fig, axes = plt.subplots(1, 4, figsize=(16, 3.6))
-for ax, trip in zip(axes[:2], ("TripA32", "TripB09")):
+rm = lambda a, b, m: np.sqrt(np.nanmean(((a - b)[m]) ** 2))  # noqa: E731
+per_trip = pd.DataFrame({"trip": B.trips, "season": B.seasons,
+                         "model": [rm(pred_b[j], B.t_batt_K[j], B.mask[j]) for j in range(len(B.trips))],
+                         "persistence": [rm(B.t_batt_K[j, :1], B.t_batt_K[j], B.mask[j]) for j in range(len(B.trips))]})
+
+
+def median_trip(season):
+    """The trip of a season whose held-out RMSE is the season's median (a representative, not a chosen, trip)."""
+    s = per_trip[per_trip.season == season].sort_values("model")
+    return s.iloc[(len(s) - 1) // 2]
+
+
+fig, axes = report.figure(2, 2, height_in=4.6)
+axes = axes.ravel()
+shown = {}
+for ax, season in zip(axes[:2], ("summer", "winter")):
+    row = median_trip(season)
+    trip = row.trip
+    shown[season] = row
     j = B.trips.index(trip)
     m = B.mask[j]
     t = np.arange(m.sum()) * bmw.DT_S / 60
     ax.plot(t, k_to_c(B.t_batt_K[j, m]), "k.", ms=2, label="BMS (whole degrees)")
     ax.plot(t, k_to_c(pred_b[j, m]), "C0", label="two-state, held out")
     ax.axhline(k_to_c(B.t_batt_K[j, 0]), color="C1", ls="--", label="persistence")
-    ax.set(title=f"{trip} ({B.seasons[j]})", xlabel="time [min]", ylabel=r"$T_{batt}$ [$^\circ$C]")
-    ax.legend(fontsize=7)
-rm = lambda a, b, m: np.sqrt(np.nanmean(((a - b)[m]) ** 2))  # noqa: E731
-per_trip = pd.DataFrame({"trip": B.trips, "season": B.seasons,
-                         "model": [rm(pred_b[j], B.t_batt_K[j], B.mask[j]) for j in range(len(B.trips))],
-                         "persistence": [rm(B.t_batt_K[j, :1], B.t_batt_K[j], B.mask[j]) for j in range(len(B.trips))]})
+    ax.set(title=f"{trip}: the {season} median trip (RMSE {row.model:.2f} K)", xlabel="time [min]",
+           ylabel=r"$T_{batt}$ [$^\circ$C]")
+    ax.legend()
 for season, c in (("summer", "C3"), ("winter", "C0")):
     s = per_trip[per_trip.season == season]
-    axes[2].scatter(s.persistence, s.model, s=12, color=c, label=season)
+    axes[2].scatter(s.persistence, s.model, s=8, color=c, label=season)
 lim = per_trip[["model", "persistence"]].to_numpy().max() * 1.05
 axes[2].plot([0, lim], [0, lim], "k:", lw=0.8)
-axes[2].set(xlabel="persistence RMSE [K]", ylabel="two-state RMSE [K]", title="per trip, held out")
-axes[2].legend(fontsize=7)
-j = B.trips.index("TripA21")
-m = valid_c[j]
+axes[2].set(xlabel="persistence RMSE [K]", ylabel="two-state RMSE [K]", title="every trip, held out")
+axes[2].legend()
+cab_rmse = pd.Series([rm(pred_c[j], B.t_cab_K[j], valid_c[j]) if valid_c[j].sum() > 10 else np.nan
+                      for j in range(len(B.trips))], index=list(B.trips)).dropna().sort_values()
+cab_trip = cab_rmse.index[(len(cab_rmse) - 1) // 2]  # the median trip again
+j = B.trips.index(cab_trip)
 t = np.arange(B.mask[j].sum()) * bmw.DT_S / 60
 axes[3].plot(t, k_to_c(B.t_cab_K[j, B.mask[j]]), "k.", ms=2, label="measured (clipped at 39.8)")
 axes[3].plot(t, k_to_c(pred_c[j, B.mask[j]]), "C0", label="two-node, held out")
 axes[3].plot(t, k_to_c(B.t_hx_K[j, : B.mask[j].sum()]), color="0.6", lw=0.8, label="evaporator")
-axes[3].set(title="cabin, TripA21", xlabel="time [min]", ylabel=r"$T_{cab}$ [$^\circ$C]")
-axes[3].legend(fontsize=7)
+axes[3].set(title=f"cabin, {cab_trip}: the median trip (RMSE {cab_rmse[cab_trip]:.2f} K)", xlabel="time [min]",
+            ylabel=r"$T_{cab}$ [$^\circ$C]")
+axes[3].legend()
 for ax in axes:
     ax.grid(alpha=0.3)
 fig.tight_layout()
@@ -126,6 +144,7 @@ report.write_values("bmw", {
     "BmwSummerTrips": (int((B.seasons == "summer").sum()), "d"),
     "BmwWinterTrips": (int((B.seasons == "winter").sum()), "d"),
     "BmwBatteryRmse": (pool["rmse_two_state_K"], ".2f"),
+    "BmwPlantParamsRmse": (pool["rmse_plant_params_K"], ".2f"),
     "BmwPersistenceRmse": (pool["rmse_persistence_K"], ".2f"),
     "BmwRelaxationRmse": (pool["rmse_relaxation_K"], ".2f"),
     "BmwBatteryGainPct": (100 * (1 - pool["rmse_two_state_K"] / pool["rmse_persistence_K"]), ".0f"),

@@ -19,7 +19,6 @@
 # `results/values/energyplus.tex`.
 
 # %%
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
@@ -59,12 +58,12 @@ tab, params
 
 # %%
 below = float((d1.t_zone_C - d1.t_amb_C).min())
-fig, axes = plt.subplots(2, 2, figsize=(13, 6), sharex="col", gridspec_kw={"height_ratios": [3, 1.3]})
+fig, axes = report.figure(2, 2, height_in=3.6, sharex="col", gridspec_kw={"height_ratios": [3, 1.3]})
 for j, (d, label) in enumerate(((d1, f"{ep.ID_DAY[1]} Jul (identification)"), (d2, f"{ep.VAL_DAY[1]} Jul (held out)"))):
     h = np.arange(len(d)) / 60
     asis, re = ep.two_node(d, P.cabin), ep.two_node(d, reid["cabin"])
     ax = axes[0, j]
-    ax.plot(h, d.t_zone_C, "k", lw=2, label="EnergyPlus zone air")
+    ax.plot(h, d.t_zone_C, "k", lw=1.6, label="EnergyPlus zone air")
     ax.plot(h, asis, "C0", label="two-node as-is")
     ax.plot(h, re, "C2", label="two-node re-identified")
     ax.plot(h, d.t_amb_C, color="0.6", lw=0.8, label="ambient")
@@ -75,7 +74,7 @@ for j, (d, label) in enumerate(((d1, f"{ep.ID_DAY[1]} Jul (identification)"), (d
     axes[1, j].set(xlabel="hour of day", ylabel="error [K]")
     for a in axes[:, j]:
         a.grid(alpha=0.3)
-axes[0, 0].legend(fontsize=7)
+axes[0, 0].legend()
 fig.tight_layout()
 report.save_figure(fig, "fig03_energyplus")
 

@@ -20,11 +20,10 @@
 # `results/figures/fig07_surrogates.{pdf,png}`, `results/values/models.tex`, `results/models/*`.
 
 # %%
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from openev import models, plant, report
+from openev import derived, models, plant, report
 from openev.models import training as st
 from openev.params import PlantParams
 from openev.units import k_to_c
@@ -54,6 +53,8 @@ cols = ["split", "model", "rmse_soc", "rmse_t_batt_K", "rmse_t_cab_K", "rmse_co2
         "soc_vs_law_rel", "co2_vs_law_rel", "co2_below_ambient", "soc_wrong_sign"]
 disp = ev[cols[:7]].copy()
 disp["rmse_soc"] = disp["rmse_soc"] * 100  # percentage points
+disp["split"] = disp.split.map({"id": "in distribution", "ood": "out of distribution"})
+disp["model"] = disp.model.map(derived.MODEL_LABELS)
 report.save_table(ev[cols], "tab08_surrogates", display=disp,
                   formats={"rmse_soc": ".2g", "rmse_t_batt_K": ".3f", "rmse_t_cab_K": ".3f",
                            "rmse_co2_ppm": ".3g", "overall": ".4f"},
@@ -69,7 +70,8 @@ ev[cols]
 x0, u, d, xt = sets["test_ood"].windows()
 j = int(np.argmax(np.abs(xt[:, -1, 3] - xt[:, 0, 3])))  # the window with the largest cabin swing
 t = np.arange(st.HORIZON + 1) * 10 / 60
-fig, axes = plt.subplots(1, 4, figsize=(16, 3.4))
+fig, axes = report.figure(2, 2, height_in=4.4, sharex=True)
+axes = axes.ravel()
 truth = plant.observe(xt[j], P)
 styles = {"nominal": ("C7", "--"), "blackbox": ("C1", "-"), "koopman": ("C2", "-"), "sciml": ("C0", "-"),
           "oracle": ("k", ":")}
@@ -78,16 +80,16 @@ for name, m in predictors.items():
     c, ls = styles[name]
     for k, ax in enumerate(axes):
         yk = k_to_c(y[:, k]) if k in (1, 2) else y[:, k]
-        ax.plot(t, yk, color=c, ls=ls, label=name)
+        ax.plot(t, yk, color=c, ls=ls, label=derived.MODEL_LABELS[name])
 for k, (ax, lab) in enumerate(zip(axes, ["SOC [-]", r"$T_{batt}$ [$^\circ$C]", r"$T_{cab}$ [$^\circ$C]",
                                           "CO$_2$ [ppm]"])):
     yk = k_to_c(truth[:, k]) if k in (1, 2) else truth[:, k]
     ax.plot(t, yk, "k.", ms=3, label="plant")
-    ax.set(xlabel="time [min]", ylabel=lab)
+    ax.set(xlabel="time [min]" if k >= 2 else "", ylabel=lab)
     ax.grid(alpha=0.3)
-axes[0].legend(fontsize=7)
+axes[2].legend(loc="lower left")
 fig.suptitle(f"40-step open-loop rollout, out of distribution "
-             f"(ambient {k_to_c(d[j, 0, 1]):.0f} $^\\circ$C, US06)", fontsize=10)
+             f"(ambient {k_to_c(d[j, 0, 1]):.0f} $^\\circ$C, US06)")
 fig.tight_layout()
 report.save_figure(fig, "fig07_surrogates")
 
@@ -108,6 +110,9 @@ report.write_values("surrogates", {
     "SurIdKoopman": (i.loc["koopman", "overall"], ".3f"),
     "SurOodTbattSciml": (o.loc["sciml", "rmse_t_batt_K"], ".3f"),
     "SurOodTcabSciml": (o.loc["sciml", "rmse_t_cab_K"], ".3f"),
+    # exact on SOC and CO2 against the nominal balances; against the plant, what is left:
+    "SurOodSocScimlPp": (100 * o.loc["sciml", "rmse_soc"], ".4f"),
+    "SurOodCoScimlPpm": (o.loc["sciml", "rmse_co2_ppm"], ".2g"),
     "SurOodTbattRatioBlackbox": (ratio("blackbox", "rmse_t_batt_K"), ".1f"),
     "SurOodTcabRatioBlackbox": (ratio("blackbox", "rmse_t_cab_K"), ".1f"),
     "SurOodTbattRatioKoopman": (ratio("koopman", "rmse_t_batt_K"), ".1f"),

@@ -27,7 +27,7 @@
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from openev import control, episode, metrics, models, report, scenarios
+from openev import control, derived, episode, metrics, models, report, scenarios
 from openev import experiments as ex
 from openev.params import PlantParams
 from openev.units import k_to_c
@@ -113,53 +113,9 @@ report.write_values("controllers", {
 # %%
 if not (ex.RUNS_DIR / "design.csv").is_file():
     raise FileNotFoundError("results/runs/design.csv is missing: run `make design` (about 20 min)")
-design = ex.load("design")
-rb = design[design.controller == "rule_based"]
-rows = []
-for step in ex.DESIGN_STEPS:
-    cand = design[design.variant == f"design:{step}"].assign(variant="nominal")
-    gd = ex.gains(pd.concat([rb, cand]))
-    cell = gd.groupby(["scenario", "metric"]).gain_pct.agg(["mean", "min"]).reset_index()
-    w = cell.loc[cell["mean"].idxmin()]
-    rows.append({"step": step, "cells_mean_positive": int((cell["mean"] > 0).sum()),
-                 "cells_all_seeds_positive": int((cell["min"] > 0).sum()), "cells": len(cell),
-                 "worst_mean_gain_pct": float(w["mean"]),
-                 "worst_cell": f"{report.latex_escape(w.scenario)}/{metrics.LABELS[w.metric]}",
-                 "worst_seed_gain_pct": float(cell["min"].min())})
-sel = pd.DataFrame(rows)
-report.save_table(sel, "tab10c_mpc_design", formats={"worst_mean_gain_pct": ".1f", "worst_seed_gain_pct": ".1f"},
-                  tex_columns={"step": "design step", "cells_mean_positive": "mean $>0$",
-                               "cells_all_seeds_positive": "every seed $>0$", "cells": "cells",
-                               "worst_mean_gain_pct": "worst mean [\\%]", "worst_cell": "worst cell",
-                               "worst_seed_gain_pct": "worst seed [\\%]"}, raw_latex=("worst_cell",))
-by_step = sel.set_index("step")
-report.write_values("design", {"DesignSeeds": (len(ex.DESIGN_SEEDS), "d"), "DesignSeedFirst": (min(ex.DESIGN_SEEDS), "d"),
-                               "DesignSeedLast": (max(ex.DESIGN_SEEDS), "d"),
-                               "DesignPlainPositive": (int(sel.iloc[0].cells_mean_positive), "d"),
-                               "DesignSelectedPositive": (int(sel.iloc[-1].cells_mean_positive), "d"),
-                               "DesignSelectedAllSeeds": (int(sel.iloc[-1].cells_all_seeds_positive), "d"),
-                               "DesignAirLowAllSeeds": (int(by_step.loc["air_floor_0.20"].cells_all_seeds_positive), "d"),
-                               "DesignAirHighAllSeeds": (int(by_step.loc["air_floor_0.25"].cells_all_seeds_positive), "d"),
-                               "DesignWeightsAllSeeds": (int(by_step.loc["weights"].cells_all_seeds_positive), "d"),
-                               "DesignAirLowWorstSeed": (float(by_step.loc["air_floor_0.20"].worst_seed_gain_pct), ".2f"),
-                               "DesignSelectedWorstSeed": (float(sel.iloc[-1].worst_seed_gain_pct), ".2f"),
-                               "DesignFloorAllSeeds": (int(by_step.loc["air_floor_0.22"].cells_all_seeds_positive), "d"),
-                               "DesignFloorWorstSeed": (float(by_step.loc["air_floor_0.22"].worst_seed_gain_pct), ".2f"),
-                               "MpcOffsetGain": (control.MPCConfig().offset_gain, ".1f"),
-                               "DesignOffsetAllSeeds": (int(by_step.loc["offset_free"].cells_all_seeds_positive), "d"),
-                               "DesignOffsetWorstSeed": (float(by_step.loc["offset_free"].worst_seed_gain_pct), ".2f"),
-                               "DesignGradWeightBefore": (ex.DESIGN_STEPS["offset_free"].weights.grad, ".0f"),
-                               "MpcGradWeight": (control.MPCConfig().weights.grad, ".0f"),
-                               "DesignGradAllSeeds": (int(by_step.loc["grad_80"].cells_all_seeds_positive), "d"),
-                               "DesignGradWorstSeed": (float(by_step.loc["grad_80"].worst_seed_gain_pct), ".2f"),
-                               "DesignHeatFloorAllSeeds": (int(by_step.loc["heat_floor"].cells_all_seeds_positive), "d"),
-                               "DesignHeatFloorWorstSeed": (float(by_step.loc["heat_floor"].worst_seed_gain_pct), ".2f"),
-                               "DesignAirLow": (ex.DESIGN_STEPS["air_floor_0.20"].fresh_flow_min, ".2f"),
-                               "DesignAirHigh": (ex.DESIGN_STEPS["air_floor_0.25"].fresh_flow_min, ".2f"),
-                               "MpcFreshMin": (control.MPCConfig().fresh_min, ".2f"),
-                               "MpcFreshFlowMin": (control.MPCConfig().fresh_flow_min, ".2f"),
-                               "MpcFreshFlowMinHeating": (control.MPCConfig().fresh_flow_min_heating, ".2f")})
-sel
+des = derived.design(ex.load("design"))  # from the committed runs alone (G13 re-derives it)
+report.write_rendered(des.outputs)
+des.frames["tab10c_mpc_design"]
 
 # %% [markdown]
 # ## The robustness check before the evaluation (development seed 100)
@@ -172,44 +128,7 @@ sel
 # %%
 if not (ex.RUNS_DIR / "design_check.csv").is_file():
     raise FileNotFoundError("results/runs/design_check.csv is missing: run `make design`")
-check = ex.load("design_check")
-rb_check = check[check.controller == "rule_based"]
-rows, low = [], {}
-for step in ex.DESIGN_CHECK_STEPS:
-    cand = check[check.variant.str.startswith(f"design:{step}@")]
-    cand = cand.assign(variant=[ex.split_variant(v)[1] for v in cand.variant])
-    gc = ex.gains(pd.concat([rb_check, cand]), by=("variant", "scenario"))
-    w = gc.loc[gc.gain_pct.idxmin()]
-    neg = gc[gc.gain_pct <= 0]
-    low[step] = neg
-    rows.append({"step": step, "cells": len(gc), "cells_positive": int((gc.gain_pct > 0).sum()),
-                 "worst_gain_pct": float(w.gain_pct),
-                 "worst_cell": f"{report.latex_escape(w.scenario)}/{metrics.LABELS[w.metric]}, "
-                               f"{report.latex_escape(w.variant)}"})
-chk = pd.DataFrame(rows)
-report.save_table(chk, "tab10d_design_check", formats={"worst_gain_pct": ".2f"},
-                  tex_columns={"step": "design step", "cells": "cells", "cells_positive": "gain $>0$",
-                               "worst_gain_pct": "worst [\\%]", "worst_cell": "worst cell (variant)"},
-                  raw_latex=("worst_cell",))
-by_chk = chk.set_index("step")
-# what the outside-air floor costs on the cold day: heat to bring 0.01 of the blower's maximum
-# flow from the mean outside temperature to the setpoint, and the heating floor in L/s
-cold = scenarios.get("REAL_cold")
-t_out = float(cold.disturbances(ex.DESIGN_CHECK_SEEDS[0], P.vehicle).t_amb_K.mean())
-hp_, cab_ = P.heat_pump, P.cabin
-q_per_hundredth = 0.01 * hp_.m_blow_max_kg_s * cab_.cp_air_J_kgK * (cold.t_set_K - t_out)
-floor_lps = cfg.fresh_flow_min_heating * hp_.m_blow_max_kg_s / cab_.rho_air_kg_m3 * 1e3
-report.write_values("design_check", {
-    "FloorColdAmbientC": (float(k_to_c(t_out)), ".0f"), "FloorHeatPerHundredthW": (q_per_hundredth, ".0f"),
-    "FloorHeatingLps": (floor_lps, ".0f"),
-    "DesignCheckSeed": (ex.DESIGN_CHECK_SEEDS[0], "d"), "DesignCheckCells": (int(by_chk.cells.iloc[0]), "d"),
-    "DesignCheckGradPositive": (int(by_chk.loc["grad_80"].cells_positive), "d"),
-    "DesignCheckGradNegative": (int(len(low["grad_80"])), "d"),
-    "DesignCheckGradWorst": (float(by_chk.loc["grad_80"].worst_gain_pct), ".2f"),
-    "DesignCheckHeatFloorPositive": (int(by_chk.loc["heat_floor"].cells_positive), "d"),
-    "DesignCheckHeatFloorWorst": (float(by_chk.loc["heat_floor"].worst_gain_pct), ".2f"),
-    "DesignCheckSelectedPositive": (int(by_chk.loc["selected"].cells_positive), "d"),
-    "DesignCheckSelectedWorst": (float(by_chk.loc["selected"].worst_gain_pct), ".2f"),
-})
-print(low["grad_80"][["variant", "scenario", "metric", "gain_pct"]].to_string(index=False))
-chk
+chk = derived.design_check(ex.load("design_check"))
+report.write_rendered(chk.outputs)
+print(chk.frames["grad_80_not_positive"][["variant", "scenario", "metric", "gain_pct"]].to_string(index=False))
+chk.frames["tab10d_design_check"]

@@ -20,53 +20,37 @@
 # `results/values/sensitivity.tex`.
 
 # %%
-import matplotlib.pyplot as plt
 
+from openev import derived, metrics, report
 from openev import experiments as ex
-from openev import metrics, report
 
-sens = ex.load("sensitivity")
-g = ex.gains(sens, by=("variant", "scenario"))
-g["parameter"] = g.variant.str.partition("*")[0]
-g["factor"] = g.variant.str.partition("*")[2].astype(float)
-agg = g.groupby(["parameter", "factor", "metric"]).agg(mean_gain_pct=("gain_pct", "mean"),
-                                                        min_gain_pct=("gain_pct", "min")).reset_index()
-report.save_table(agg, "tab12_sensitivity", formats={"mean_gain_pct": ".1f", "min_gain_pct": ".1f"},
-                  tex_columns={"parameter": "parameter", "factor": "factor", "metric": "metric",
-                               "mean_gain_pct": "mean gain [\\%]", "min_gain_pct": "min over scenarios [\\%]"})
+sens = derived.sensitivity(ex.load("sensitivity"))  # from the committed runs alone (G13 re-derives it)
+report.write_rendered(sens.outputs)
+agg = sens.frames["tab12_sensitivity"]
 agg
 
 # %%
 params = list(ex.SENSITIVITY_PARAMS + ex.SENSITIVITY_GUARDS)
-fig, axes = plt.subplots(1, len(metrics.GAIN_METRICS), figsize=(17, 4.2), sharey=True)
-for ax, m in zip(axes, metrics.GAIN_METRICS):
+fig, axes = report.figure(2, 3, height_in=5.6, sharey=True)
+axes = axes.ravel()
+for k, (ax, m) in enumerate(zip(axes, metrics.GAIN_METRICS)):
     sub = agg[agg.metric == m]
     for i, p in enumerate(params):
         lo = sub[(sub.parameter == p) & (sub.factor == 0.8)].mean_gain_pct.iloc[0]
         hi = sub[(sub.parameter == p) & (sub.factor == 1.2)].mean_gain_pct.iloc[0]
-        ax.barh(i, lo, color="C0", alpha=0.7, label="-20 %" if i == 0 else None)
-        ax.barh(i, hi, color="C1", alpha=0.7, left=0, height=0.4, label="+20 %" if i == 0 else None)
+        ax.barh(i + 0.2, lo, height=0.4, color="C0", alpha=0.8, label="parameter -20 %" if i == 0 else None)
+        ax.barh(i - 0.2, hi, height=0.4, color="C1", alpha=0.8, label="parameter +20 %" if i == 0 else None)
         worst = sub[sub.parameter == p].min_gain_pct.min()  # the worst scenario under either factor
-        ax.plot(worst, i, "k|", ms=9, mew=1.5, label="worst scenario" if i == 0 else None)
+        ax.plot(worst, i, "k|", ms=6, mew=1.2, label="worst scenario" if i == 0 else None)
     ax.axvline(0, color="k", lw=0.8)
-    ax.set(title=metrics.LABELS[m], xlabel="gain over rule-based [%]")
+    ax.set(title=metrics.LABELS[m], xlabel="gain over rule-based [%]" if k >= 2 else "")
     ax.grid(alpha=0.3, axis="x")
-axes[0].set_yticks(range(len(params)), params, fontsize=7)
-axes[0].legend(fontsize=7)
+    ax.set_yticks(range(len(params)), [derived.parameter_label(p) for p in params])
+axes[-1].axis("off")
+handles, labels = axes[0].get_legend_handles_labels()
+axes[-1].legend(handles, labels, loc="center", title="mean gain over six scenarios")
 fig.tight_layout()
 report.save_figure(fig, "fig11_sensitivity")
 
 # %%
-worst = g.groupby(["variant", "metric"]).gain_pct.mean()
-cells = ex.sensitivity_cells(sens)  # what gate G11 counts
-neg = cells[cells <= 0].reset_index()
-n_neg = neg.metric.value_counts()  # the exceptions by metric
-report.write_values("sensitivity", {"SensVariants": (g.variant.nunique(), "d"),
-                                    "SensCells": (int(len(cells)), "d"), "SensCellsPositive": (int((cells > 0).sum()), "d"),
-                                    "SensCellsNegativeGrad": (int(n_neg.get("grad_mean_K", 0)), "d"),
-                                    "SensCellsNegativeComfort": (int(n_neg.get("comfort_rmse", 0)), "d"),
-                                    "SensWorstMeanGain": (float(worst.min()), ".1f"),
-                                    "SensWorstCellGain": (float(cells.min()), ".2f"),
-                                    "SensPositive": (int((worst > 0).sum()), "d"),
-                                    "SensComparisons": (int(len(worst)), "d")})
-worst.sort_values().head(10)
+sens.frames["worst"].head(10)

@@ -34,24 +34,24 @@ def latex_escape(s: str) -> str:
     return "".join(rep.get(c, c) for c in str(s))
 
 
-def save_table(df: pd.DataFrame, stem: str, *, formats: Mapping[str, str] | None = None,
-               tex_columns: Mapping[str, str] | None = None, index: bool = False,
-               display: pd.DataFrame | None = None, raw_latex: tuple[str, ...] = ()) -> tuple[Path, Path]:
-    """Write ``results/tables/<stem>.csv`` (full precision) and ``<stem>.tex`` (a booktabs
-    ``tabular`` body to ``\\input`` inside a table environment).
+def render_table(df: pd.DataFrame, stem: str, *, formats: Mapping[str, str] | None = None,
+                 tex_columns: Mapping[str, str] | None = None, index: bool = False,
+                 display: pd.DataFrame | None = None, raw_latex: tuple[str, ...] = (),
+                 align: str | None = None) -> dict[Path, str]:
+    """The text of ``results/tables/<stem>.csv`` (full precision) and ``<stem>.tex`` (a booktabs
+    ``tabular`` body to ``\\input`` inside a table environment), by path; nothing is written.
 
     ``formats`` maps a column to a format spec for the .tex file (e.g. ``'.2f'``);
     ``tex_columns`` renames columns for the .tex header (LaTeX allowed); ``display``, if
     given, is what the .tex shows (e.g. fewer, pre-formatted columns) while the CSV keeps
-    ``df`` in full.  Cells of the columns named in ``raw_latex`` are written unescaped.
+    ``df`` in full.  Cells of the columns named in ``raw_latex`` are written unescaped;
+    ``align`` overrides the column specification (default: ``r`` for numbers, ``l`` otherwise).
     """
-    csv_path = paths.TABLES / f"{stem}.csv"
-    _atomic_write(csv_path, df.to_csv(index=index, lineterminator="\n"))
     formats = dict(formats or {})
     tex_columns = dict(tex_columns or {})
     body = display if display is not None else (df.reset_index() if index else df)
     cols = list(body.columns)
-    align = "".join("r" if pd.api.types.is_numeric_dtype(body[c]) else "l" for c in cols)
+    align = align or "".join("r" if pd.api.types.is_numeric_dtype(body[c]) else "l" for c in cols)
     lines = [rf"\begin{{tabular}}{{{align}}}", r"\toprule",
              " & ".join(tex_columns.get(c, latex_escape(c)) for c in cols) + r" \\", r"\midrule"]
     for _, row in body.iterrows():
@@ -66,8 +66,36 @@ def save_table(df: pd.DataFrame, stem: str, *, formats: Mapping[str, str] | None
                 cells.append(str(v) if c in raw_latex else latex_escape(v))
         lines.append(" & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}", ""]
-    tex_path = _atomic_write(paths.TABLES / f"{stem}.tex", "\n".join(lines))
+    return {paths.TABLES / f"{stem}.csv": df.to_csv(index=index, lineterminator="\n"),
+            paths.TABLES / f"{stem}.tex": "\n".join(lines)}
+
+
+def save_table(df: pd.DataFrame, stem: str, **kw) -> tuple[Path, Path]:
+    """Write ``results/tables/<stem>.csv`` and ``<stem>.tex`` (:func:`render_table`, same arguments)."""
+    csv_path, tex_path = write_rendered(render_table(df, stem, **kw))
     return csv_path, tex_path
+
+
+def write_rendered(outputs: Mapping[Path, str]) -> list[Path]:
+    """Write rendered outputs (:func:`render_table`, :func:`render_values`), each atomically."""
+    return [_atomic_write(Path(path), text) for path, text in outputs.items()]
+
+
+# figures are drawn at the size they are printed: the paper's text width (A4, 2.2 cm margins),
+# 8 pt text, so tick labels and legends stay legible on paper
+TEXT_WIDTH_IN = 6.5
+STYLE = {"font.size": 8.0, "axes.titlesize": 8.0, "axes.labelsize": 8.0, "xtick.labelsize": 7.0,
+         "ytick.labelsize": 7.0, "legend.fontsize": 7.0, "figure.titlesize": 8.0, "lines.linewidth": 1.0,
+         "axes.linewidth": 0.6, "grid.linewidth": 0.4, "legend.frameon": False}
+
+
+def figure(nrows: int = 1, ncols: int = 1, height_in: float = 2.6, **kw):
+    """``plt.subplots`` at the paper's text width with the print style (:data:`STYLE`)."""
+    import matplotlib as mpl
+    import matplotlib.pyplot as plt
+
+    mpl.rcParams.update(STYLE)
+    return plt.subplots(nrows, ncols, figsize=(TEXT_WIDTH_IN, height_in), **kw)
 
 
 def save_figure(fig, stem: str) -> tuple[Path, Path]:
@@ -80,11 +108,12 @@ def save_figure(fig, stem: str) -> tuple[Path, Path]:
     return pdf, png
 
 
-def write_values(stem: str, values: Mapping[str, tuple[float, str] | str]) -> Path:
-    """Write ``results/values/<stem>.tex``: one ``\\newcommand`` per number the paper quotes.
+def render_values(stem: str, values: Mapping[str, tuple[float, str] | str]) -> dict[Path, str]:
+    """The text of ``results/values/<stem>.tex`` (one ``\\newcommand`` per number the paper
+    quotes) and of its CSV twin ``<stem>.csv`` (full precision), by path; nothing is written.
 
     ``values`` maps a macro name (letters only) to ``(number, format_spec)`` or to a
-    ready string.  A CSV twin (``<stem>.csv``) keeps the full-precision numbers.
+    ready string.
     """
     lines = [f"% generated by openev.report.write_values -- do not edit ({stem})"]
     rows = []
@@ -99,5 +128,10 @@ def write_values(stem: str, values: Mapping[str, tuple[float, str] | str]) -> Pa
             text = str(v)
             rows.append({"macro": name, "value": float("nan"), "text": text})
         lines.append(rf"\newcommand{{\{name}}}{{{text}}}")
-    _atomic_write(paths.VALUES / f"{stem}.csv", pd.DataFrame(rows).to_csv(index=False, lineterminator="\n"))
-    return _atomic_write(paths.VALUES / f"{stem}.tex", "\n".join(lines) + "\n")
+    return {paths.VALUES / f"{stem}.csv": pd.DataFrame(rows).to_csv(index=False, lineterminator="\n"),
+            paths.VALUES / f"{stem}.tex": "\n".join(lines) + "\n"}
+
+
+def write_values(stem: str, values: Mapping[str, tuple[float, str] | str]) -> Path:
+    """Write ``results/values/<stem>.tex`` and its CSV twin (:func:`render_values`); returns the .tex path."""
+    return write_rendered(render_values(stem, values))[1]

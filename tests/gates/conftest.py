@@ -88,7 +88,7 @@ def write_gate_statement(rows: list[dict]) -> None:
            "↔": r"$\leftrightarrow$", "−": "-", "µ": r"$\mu$", "Δ": r"$\Delta$", "≈": r"$\approx$"}
 
     def latex_escape(text):
-        return "".join(uni.get(c, c) for c in _escape(text))
+        return "".join(uni.get(c, c) for c in _escape(text.replace("degC", "°C")))
 
     by_gate: dict[str, list[dict]] = {}
     for r in rows:

@@ -1,6 +1,7 @@
 """G05 real BMS: the battery thermal core fitted on real BMW i3 logs predicts held-out trips'
 pack temperature within 2.0 degC RMSE and >= 40 % below persistence (5 trip-grouped folds),
-and within 2.5 degC when a whole season is held out."""
+and within 2.5 degC when a whole season is held out; the plant's own battery parameters (not
+refitted) are scored on the same held-out trips against the same 2.0 degC."""
 
 import pytest
 
@@ -26,7 +27,11 @@ def test_grouped_by_trip(gate, batch):
                f"relaxation {p['rmse_relaxation_K']:.2f})", f"<= {TOL_TRIP_K} K", p["rmse_two_state_K"] <= TOL_TRIP_K)
     ok2 = gate("G05", "reduction against persistence, same held-out trips", CLAIM,
                f"{100 * gain:.0f} %", f">= {100 * MIN_GAIN:.0f} %", gain >= MIN_GAIN)
-    assert ok1 and ok2, df
+    # the plant's own battery (its parameters, not refitted: what the experiments simulate) on the same trips
+    ok3 = gate("G05", "the plant's own battery parameters (not refitted), pooled held-out pack RMSE", CLAIM,
+               f"{p['rmse_plant_params_K']:.2f} K ({', '.join(f'{k} {v:g}' for k, v in bmw.plant_theta().items())})",
+               f"<= {TOL_TRIP_K} K", p["rmse_plant_params_K"] <= TOL_TRIP_K)
+    assert ok1 and ok2 and ok3, df
 
 
 def test_leave_one_season_out(gate, batch):

@@ -1,21 +1,24 @@
 """G09 closed loop, G10 statistics, G11 sensitivity, and the closed-loop part of G13.
 
 All read the committed per-run results in ``results/runs/`` (written by ``make
-experiments``) and recompute their statistics; G13 also re-runs sampled runs from scratch
-and compares them with the committed numbers."""
+experiments``) and recompute their statistics; G13 also checks that the committed runs come
+from the current inputs, re-derives every table and macro that follows from them, and
+re-runs a freshly drawn sample from scratch against the committed numbers."""
+
+import os
+import secrets
 
 import numpy as np
 import pandas as pd
 import pytest
 
+from openev import derived, metrics
 from openev import experiments as ex
-from openev import metrics
 
 CLAIM9 = "shielded Sci-ML MPC beats rule-based in all 30 scenario x metric means (Python plant)"
 CLAIM10 = "all 30 comparisons: Holm-corrected Wilcoxon p < 0.01 and rank-biserial = 1.0 (15 seeds)"
 CLAIM11 = "every gain stays positive under every +-20 % perturbation"
 CLAIM13 = "zero hard-constraint violations under the shield; sampled runs re-run exactly"
-EXPERIMENTS = ("main", "ablation", "sensitivity", "design", "design_check", "heldout")
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +66,7 @@ def test_g11_gains_stay_positive_under_perturbation(gate):
 
 
 def test_g13_shielded_mpc_never_violates_a_hard_limit(gate):
-    frames = [ex.load(e) for e in EXPERIMENTS]
+    frames = [ex.load(e) for e in ex.EXPERIMENTS]
     mpc = pd.concat([f[f.controller == "mpc"] for f in frames])
     total = float(mpc.violation_s.sum())
     rb = pd.concat([f[f.controller == "rule_based"] for f in frames])
@@ -73,18 +76,51 @@ def test_g13_shielded_mpc_never_violates_a_hard_limit(gate):
     assert ok
 
 
+RERUN_BUDGET_S = float(os.environ.get("OPENEV_RERUN_BUDGET_S", "120"))
+COST_S_PER_SIMULATED_S = {"rule_based": 0.9e-3, "mpc": 2.5e-3}  # measured on 2 cores (MPC: Sci-ML, one run at a time)
+
+
+def sample_seed() -> int:
+    """The seed of the re-run draw: ``$OPENEV_RERUN_SEED`` if set, else a fresh one for every invocation."""
+    return int(os.environ.get("OPENEV_RERUN_SEED", secrets.randbelow(2**31)))
+
+
+def draw_sample(seed: int, budget_s: float = RERUN_BUDGET_S) -> list:
+    """Runs to re-run: one of each controller of every experiment, then more at random while the budget lasts.
+
+    The estimated cost of a run is its simulated duration times :data:`COST_S_PER_SIMULATED_S`.
+    """
+    rng = np.random.default_rng(seed)
+    cost = lambda r: COST_S_PER_SIMULATED_S[r.controller] * ex.runner._duration(r.scenario)  # noqa: E731
+    pool = [r for e in ex.EXPERIMENTS for r in ex.plan(e) if r.model != "oracle"]  # the oracle's runs are the slowest
+    order = [pool[i] for i in rng.permutation(len(pool))]
+    sample, spent = [], 0.0
+    for e in ex.EXPERIMENTS:
+        for c in ("rule_based", "mpc"):
+            first = next((r for r in order if r.experiment == e and r.controller == c), None)
+            if first is not None:
+                sample.append(first)
+                spent += cost(first)
+    for r in order:
+        if spent >= budget_s:
+            break
+        if r not in sample and spent + cost(r) <= budget_s:
+            sample.append(r)
+            spent += cost(r)
+    return sample
+
+
 def test_g13_sampled_runs_reproduce_exactly(gate):
-    """One run or more of every experiment, drawn with a fixed seed, re-run from scratch."""
-    rng = np.random.default_rng(20261212)
-    sample = []
-    for e in EXPERIMENTS:
-        plan = ex.plan(e)
-        fast = [r for r in plan if r.model != "oracle" and r.scenario in ("A", "C", "E", "REAL_hot")]
-        fast = fast or [r for r in plan if r.model != "oracle"]  # heldout has only the long trip
-        sample.append(fast[int(rng.integers(len(fast)))])
-    sample.append(ex.Run("main", "C", "rule_based", "", "nominal", int(rng.integers(15))))
-    committed_runs = {e: ex.load(e) for e in EXPERIMENTS}
-    worst = 0.0
+    """A sample drawn afresh on every invocation (every experiment, both controllers), re-run from scratch.
+
+    The draw's seed is printed; ``OPENEV_RERUN_SEED=<seed>`` repeats a draw and
+    ``OPENEV_RERUN_BUDGET_S`` sets the estimated time budget (default 120 s).
+    """
+    seed = sample_seed()
+    print(f"G13 re-run sample: OPENEV_RERUN_SEED={seed}")
+    sample = draw_sample(seed)
+    committed_runs = {e: ex.load(e) for e in ex.EXPERIMENTS}
+    worst, where = 0.0, ""
     for run in sample:
         fresh = ex.execute(run)
         df = committed_runs[run.experiment]
@@ -93,8 +129,34 @@ def test_g13_sampled_runs_reproduce_exactly(gate):
         assert len(row) == 1, run
         for m in metrics.ALL_METRICS:
             committed = float(row[m].iloc[0])
-            worst = max(worst, abs(fresh[m] - committed) / max(abs(committed), 1e-300))
+            rel = abs(fresh[m] - committed) / max(abs(committed), 1e-300) if fresh[m] != committed else 0.0
+            if rel > worst:
+                worst, where = rel, f"{run.experiment}/{run.scenario}/{run.controller}/{run.variant}/seed {run.seed} {m}"
+    n_exp = len({r.experiment for r in sample})
+    n_mpc = sum(r.controller == "mpc" for r in sample)
     # the committed CSV keeps 10 significant digits
     ok = gate("G13", "re-run of sampled runs vs committed results/runs, max relative difference", CLAIM13,
-              f"{worst:.1e} over {len(sample)} runs x {len(metrics.ALL_METRICS)} KPIs", "<= 1e-9", worst <= 1e-9)
+              f"{worst:.1e} over {len(sample)} runs ({n_mpc} MPC, {len(sample) - n_mpc} rule-based; {n_exp} experiments) x "
+              f"{len(metrics.ALL_METRICS)} KPIs, draw seed {seed}" + (f"; worst {where}" if worst > 1e-9 else ""),
+              "<= 1e-9", worst <= 1e-9 and n_exp == len(ex.EXPERIMENTS))
     assert ok
+
+
+def test_g13_committed_runs_come_from_the_current_inputs(gate):
+    """Each results/runs/<experiment>.csv was written by the run engine from today's code, data, lock, models and scenarios."""
+    problems = {e: ex.provenance_problems(e) for e in ex.EXPERIMENTS}
+    bad = {e: p for e, p in problems.items() if p}
+    detail = "; ".join(f"{e}: {p[0]}" + (f" (+{len(p) - 1} more)" if len(p) > 1 else "") for e, p in bad.items())
+    ok = gate("G13", "committed run files produced by the current inputs (code, data manifest, lock, models, scenarios)",
+              CLAIM13, f"{len(problems) - len(bad)}/{len(problems)} experiments" + (f"; {detail}" if bad else ""),
+              "all", not bad)
+    assert ok, detail
+
+
+def test_g13_tables_and_macros_rederive_from_the_runs(gate):
+    """Every table and value macro that follows from the runs alone, re-derived and compared byte for byte."""
+    diffs = derived.differences()
+    n = sum(len(derived.derive(name).outputs) for name in derived.DERIVATIONS)
+    ok = gate("G13", "tables and value macros re-derived from the committed runs, files that differ", CLAIM13,
+              f"{len(diffs)} of {n}" + (f": {diffs[0]}" if diffs else ""), "0", not diffs)
+    assert ok, "\n".join(diffs)

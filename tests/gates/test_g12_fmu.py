@@ -3,9 +3,9 @@ loop with the Python references, runs all six scenarios, and on it all 30 gains 
 shielded Sci-ML MPC over the rule-based controller are positive."""
 
 import numpy as np
-import pandas as pd
 
-from openev import control, episode, fmu, paths, scenarios
+from openev import control, derived, episode, fmu, scenarios
+from openev import experiments as ex
 from openev.experiments import cases
 from openev.fmu import build
 from openev.params import PlantParams
@@ -54,11 +54,12 @@ def test_every_scenario_runs_on_the_fmu(gate):
 
 
 def test_all_gains_are_positive_on_the_fmu(gate):
-    tab = pd.read_csv(paths.TABLES / "tab02_fmu_gains.csv")
+    """The gains recomputed from the FMU closed-loop runs of the run engine (results/runs/fmu.csv)."""
+    tab = derived.fmu_gains(ex.load(ex.FMU_EXPERIMENT), ex.load("main"))
     n_pos = int((tab.gain_fmu_pct > 0).sum())
     neg = tab[tab.gain_fmu_pct <= 0]
     detail = "; ".join(f"{r.scenario}/{r.metric} {r.gain_fmu_pct:+.1f} %" for r in neg.itertuples()) or "none"
-    ok = gate("G12", "FMU closed-loop gains that are positive (notebook 12, seed 0)", CLAIM,
+    ok = gate("G12", "FMU closed-loop gains that are positive (runs/fmu.csv, seed 0)", CLAIM,
               f"{n_pos}/{len(tab)}; not positive: {detail}; max FMU-Python gap {tab.gap_pct_points.abs().max():.1f} pp",
               "30/30", n_pos == 30 and len(tab) == 30)
     assert ok

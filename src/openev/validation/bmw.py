@@ -178,8 +178,21 @@ def _score(pred: np.ndarray, batch: TripBatch, meas: np.ndarray) -> float:
     return _pooled_rmse(pred - meas, m)
 
 
-def battery_holdout(batch: TripBatch, splits: dict[str, tuple[list[str], list[str]]]) -> pd.DataFrame:
-    """Held-out pack-temperature RMSE of the two-state model and the baselines, per split."""
+def plant_theta(p: BatteryParams | None = None) -> dict:
+    """The plant's own values of :data:`BATTERY_FIELDS` (no fit: what the closed-loop experiments simulate)."""
+    p = p or PlantParams().battery
+    return {k: getattr(p, k) for k in BATTERY_FIELDS}
+
+
+def battery_holdout(batch: TripBatch, splits: dict[str, tuple[list[str], list[str]]],
+                    plant: BatteryParams | None = None) -> pd.DataFrame:
+    """Held-out pack-temperature RMSE of the two-state model and the baselines, per split.
+
+    ``rmse_two_state_K`` is the model refitted on the split's training trips;
+    ``rmse_plant_params_K`` the same model with the plant's own parameters (``plant``, default
+    :class:`PlantParams`; not fitted to any trip), scored on the same held-out trips.
+    """
+    theta_plant = plant_theta(plant)
     rows = []
     for name, (train, test) in splits.items():
         tr, te = batch.subset(train), batch.subset(test)
@@ -189,6 +202,7 @@ def battery_holdout(batch: TripBatch, splits: dict[str, tuple[list[str], list[st
         rows.append({"split": name, "n_train": len(train), "n_test": len(test),
                      "windows": int(te.mask[:, 1:].sum()),
                      "rmse_two_state_K": _score(simulate_battery(fit["theta"], te)["t_batt"], te, y),
+                     "rmse_plant_params_K": _score(simulate_battery(theta_plant, te, p=plant)["t_batt"], te, y),
                      "rmse_relaxation_K": _score(simulate_battery(relax["theta"], te, joule=False)["t_batt"], te, y),
                      "rmse_persistence_K": _score(np.repeat(y[:, :1], y.shape[1], axis=1), te, y),
                      "train_rmse_K": fit["train_rmse_K"], "at_bound": ",".join(fit["at_bound"]),
@@ -213,7 +227,8 @@ def pooled(df: pd.DataFrame) -> dict[str, float]:
     """Window-weighted pooled RMSE over the splits of a hold-out table."""
     w = df["windows"].to_numpy()
     return {c: float(np.sqrt((df[c].to_numpy() ** 2 * w).sum() / w.sum()))
-            for c in ("rmse_two_state_K", "rmse_relaxation_K", "rmse_persistence_K")}
+            for c in ("rmse_two_state_K", "rmse_plant_params_K", "rmse_relaxation_K", "rmse_persistence_K")
+            if c in df}
 
 
 # --------------------------------------------------------------------------- cabin model
