@@ -135,11 +135,14 @@ def test_g13_sampled_runs_reproduce_exactly(gate):
     n_exp = len({r.experiment for r in sample})
     n_mpc = sum(r.controller == "mpc" for r in sample)
     # the committed CSV keeps 10 significant digits
-    ok = gate("G13", "re-run of sampled runs vs committed results/runs, max relative difference", CLAIM13,
-              f"{worst:.1e} over {len(sample)} runs ({n_mpc} MPC, {len(sample) - n_mpc} rule-based; {n_exp} experiments) x "
-              f"{len(metrics.ALL_METRICS)} KPIs, draw seed {seed}" + (f"; worst {where}" if worst > 1e-9 else ""),
-              "<= 1e-9", worst <= 1e-9 and n_exp == len(ex.EXPERIMENTS))
-    assert ok
+    passed = worst <= 1e-9 and n_exp == len(ex.EXPERIMENTS)
+    print(f"G13 re-run sample: seed {seed}, {len(sample)} runs ({n_mpc} MPC, {len(sample) - n_mpc} rule-based; "
+          f"{n_exp} experiments), max relative difference {worst:.1e}" + (f" ({where})" if worst > 1e-9 else ""))
+    # the committed gate table stays the same from draw to draw: the draw's details go to the log above
+    ok = gate("G13", "re-run of a sample drawn afresh (every experiment, both controllers) vs committed results/runs",
+              CLAIM13, "every sampled run within 1e-9 relative on every KPI" if passed else
+              f"{worst:.1e} ({where}), draw seed {seed}", "<= 1e-9", passed)
+    assert ok, f"seed {seed}: worst {worst:.1e} at {where}"
 
 
 def test_g13_committed_runs_come_from_the_current_inputs(gate):
