@@ -19,7 +19,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: help setup lock data test unit integration lint gates energyplus bench reproduce notebooks experiments design fmu paper clean
+.PHONY: help setup lock data test unit integration lint gates energyplus bench reproduce notebooks experiments design fmu paper latex clean
 
 help:  ## list the targets
 	@grep -E '^[a-zA-Z_%./-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -83,7 +83,9 @@ bench: $(STAMP) data  ## benchmarks of the hot paths (plant step, ...), written 
 # last successful execution (stamps live in the cache, so a fresh clone reruns all).
 SRC       := $(wildcard src/openev/*.py src/openev/*/*.py)
 NB_STAMPS := .cache/stamps
-NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
+# the surrogate training (notebook 07) first: every closed-loop run waits for it, so with -j it
+# starts at once and the validation notebooks fill the other workers
+NOTEBOOKS := notebooks/07_surrogates.py $(filter-out notebooks/07_surrogates.py,$(sort $(wildcard notebooks/[0-9][0-9]_*.py)))
 NB_DONE   := $(patsubst notebooks/%.py,$(NB_STAMPS)/%.done,$(NOTEBOOKS))
 
 $(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
@@ -132,10 +134,19 @@ reproduce: $(STAMP) data  ## regenerate every table, figure and value in results
 paper: paper/main.pdf  ## build paper/main.pdf with latexmk (fails on undefined references or missing files)
 
 paper/main.pdf: paper/main.tex paper/refs.bib $(wildcard results/values/*.tex results/tables/*.tex results/figures/*.pdf)
-	@command -v latexmk >/dev/null || { echo "latexmk not found: apt-get install latexmk texlive-latex-extra texlive-fonts-recommended"; exit 1; }
+	@command -v latexmk >/dev/null || $(MAKE) --no-print-directory latex
 	cd paper && latexmk -pdf -interaction=nonstopmode -halt-on-error -file-line-error main.tex > latexmk.out 2>&1 || { tail -40 latexmk.out; exit 1; }
 	@! grep -E "undefined|Undefined|Missing|not found" paper/main.log | grep -v "^Package hyperref" || { echo "paper/main.log reports undefined references or missing files"; exit 1; }
 	@echo "paper/main.pdf: $$(grep -c '' paper/main.log) log lines, no undefined references"
+
+LATEX_PACKAGES := latexmk texlive-latex-extra texlive-fonts-recommended texlive-latex-recommended
+latex:  ## install what the paper needs (Debian/Ubuntu packages, with sudo unless root) when latexmk is missing
+	@command -v latexmk >/dev/null && exit 0; \
+	  command -v apt-get >/dev/null || { echo "latexmk not found and no apt-get: install a TeX distribution with latexmk"; exit 1; }; \
+	  SUDO=""; [ "$$(id -u)" -ne 0 ] && SUDO="sudo"; \
+	  echo "==> installing LaTeX for the paper: $(LATEX_PACKAGES)"; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends \
+	    $(LATEX_PACKAGES) > /dev/null
 
 clean:  ## remove caches (keeps .venv and committed results)
 	rm -rf .cache .pytest_cache

@@ -61,7 +61,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="openev", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="openev", description="OpenEV-ThermoSciML, a benchmark for battery-electric vehicle thermal management.",
+        epilog="examples:\n  openev run --scenario E --controller mpc --seed 3\n"
+               "  openev evaluate --controller examples/pi_controller.py:make --seeds 3\n"
+               "  openev reproduce main\n\n'openev <command> --help' describes a command.",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("data", help="fetch registry inputs and verify every input against data/MANIFEST.csv")
     p.set_defaults(func=_cmd_data)

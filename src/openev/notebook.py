@@ -24,13 +24,32 @@ def run(path: str | Path, timeout_s: int = 3600) -> Path:
     if not path.is_file():
         raise FileNotFoundError(f"notebook {path} does not exist")
     os.environ.setdefault("MPLBACKEND", "Agg")
+    from jupyter_client import KernelManager
+
     nb = jupytext.read(path)
-    client = nbclient.NotebookClient(nb, timeout=timeout_s, kernel_name="python3",
-                                     resources={"metadata": {"path": str(paths.ROOT)}})
+    # the kernel talks over local IPC sockets in the cache, not TCP (no "running over TCP without
+    # encryption" warning, no ports), and each code cell reports when it is done
+    sock = paths.cache() / "kernels"
+    sock.mkdir(parents=True, exist_ok=True)
+    km = KernelManager(kernel_name="python3", transport="ipc", ip=str(sock / f"{path.stem}-{os.getpid()}"))
+    n_code = sum(c.cell_type == "code" for c in nb.cells)
+    done = [0]
     t0 = time.perf_counter()
+
+    def on_cell_complete(cell, cell_index, **_):
+        if cell.cell_type == "code":
+            done[0] += 1
+            print(f"  {path.stem}: cell {done[0]}/{n_code} done at {time.perf_counter() - t0:.0f} s", flush=True)
+
+    client = nbclient.NotebookClient(nb, km=km, timeout=timeout_s, kernel_name="python3",
+                                     resources={"metadata": {"path": str(paths.ROOT)}},
+                                     on_cell_complete=on_cell_complete)
     try:
         client.execute()
     finally:
+        if km.has_kernel:  # the client does not own a kernel manager it was given: shut the kernel down here
+            km.shutdown_kernel()
+        km.cleanup_resources()
         out = paths.cache() / "notebooks" / (path.stem + ".ipynb")
         out.parent.mkdir(parents=True, exist_ok=True)
         nbformat.write(nb, out)

@@ -35,12 +35,16 @@ def full_gate_run(session) -> bool:
 
 
 @pytest.fixture
-def gate():
-    """``gate(id, check, claim, measured, threshold, passed)`` records one check."""
+def gate(request):
+    """``gate(id, check, claim, measured, threshold, passed)`` records one check.
+
+    A check made by a test marked as an expected failure (a gate that fails honestly, kept as a
+    strict xfail) is recorded as failing and reported as known in the terminal summary."""
+    known = request.node.get_closest_marker("xfail") is not None
 
     def record(gid: str, check: str, claim: str, measured: str, threshold: str, passed: bool) -> bool:
         _records.append({"gate": gid, "check": check, "claim": claim, "measured": measured,
-                         "threshold": threshold, "passed": bool(passed)})
+                         "threshold": threshold, "passed": bool(passed), "known": known and not passed})
         return bool(passed)
 
     return record
@@ -62,16 +66,18 @@ def pytest_terminal_summary(terminalreporter):
         by_gate.setdefault(r["gate"], []).append(r)
     for gid in sorted(by_gate):
         rs = by_gate[gid]
-        status = "PASS" if all(r["passed"] for r in rs) else "FAIL"
+        failing = [r for r in rs if not r["passed"]]
+        status = "PASS" if not failing else ("FAIL (known: a strict xfail)" if all(r["known"] for r in failing) else "FAIL")
         tr.write_line(f"{gid} {status}  {rs[0]['claim']}")
         for r in rs:
-            tr.write_line(f"      {'ok ' if r['passed'] else 'BAD'} {r['check']}: {r['measured']} (threshold {r['threshold']})")
+            mark = "ok " if r["passed"] else ("xfail" if r["known"] else "BAD")
+            tr.write_line(f"      {mark} {r['check']}: {r['measured']} (threshold {r['threshold']})")
 
 
 def pytest_sessionfinish(session):
     if not _records or not full_gate_run(session):
         return  # a partial gate run never rewrites the committed gate table
-    rows = sorted(_records, key=lambda r: (r["gate"], r["check"]))
+    rows = sorted(({k: v for k, v in r.items() if k in FIELDS} for r in _records), key=lambda r: (r["gate"], r["check"]))
     GATE_FILE.parent.mkdir(parents=True, exist_ok=True)
     with open(GATE_FILE, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=FIELDS, lineterminator="\n")
