@@ -75,7 +75,7 @@ gates: $(STAMP) data $(FMU)  ## run the 13 gates, one line each, and write resul
 energyplus: $(STAMP) data  ## re-run EnergyPlus 25.2.0 on data/energyplus/cabin.idf, refresh data/energyplus/outputs.csv
 	$(PY) -m openev.validation.energyplus
 
-bench: $(STAMP) data  ## benchmarks of the hot paths (plant step, ...), written to results/bench.csv
+bench: $(STAMP) data $(FMU)  ## benchmarks of the hot paths (plant step, MPC decision, FMU step, ...) with spread, CPU time and reference kernels -> results/bench.csv
 	$(PY) -m openev.bench
 
 # ---------------------------------------------------------------- notebooks -> results/

@@ -2,6 +2,13 @@
 
 Prints a table and writes ``results/bench.csv`` (machine-specific figures, not compared
 by any gate).  Run with ``python -m openev.bench [--quick]``.
+
+Every timed figure has the minimum, median and maximum wall time of its repetitions and the
+median CPU time (process time: all threads), and its ratio to two reference kernels timed at
+the start and at the end of the same run (a numpy copy of 64 MiB, memory-bound; a 512 x 512
+float64 matrix product, compute-bound), so that a figure can be compared across runs of a
+machine whose speed varies: ``per_copy`` and ``per_dgemm`` are the figure's median in units
+of the references' median.
 """
 
 from __future__ import annotations
@@ -21,16 +28,36 @@ from .physics import comfort
 from .vocabulary import CONTROL_DT_S, N_U
 
 
-def _time(fn, min_time_s: float = 0.5, min_reps: int = 5) -> float:
-    """Median seconds per call over repeated calls lasting at least ``min_time_s``."""
+def _stats(wall, cpu) -> dict:
+    wall, cpu = np.asarray(wall, dtype=float), np.asarray(cpu, dtype=float)
+    return {"seconds_per_call": float(np.median(wall)), "wall_min_s": float(wall.min()),
+            "wall_max_s": float(wall.max()), "cpu_median_s": float(np.median(cpu)), "reps": int(len(wall))}
+
+
+def _time(fn, min_time_s: float = 0.5, min_reps: int = 5) -> dict:
+    """Wall (min / median / max) and median CPU seconds per call over calls lasting at least ``min_time_s``."""
     fn()  # warm-up (numba compilation, caches)
-    times = []
+    wall, cpu = [], []
     t_end = time.perf_counter() + min_time_s
-    while len(times) < min_reps or time.perf_counter() < t_end:
-        t0 = time.perf_counter()
+    while len(wall) < min_reps or time.perf_counter() < t_end:
+        c0, t0 = time.process_time(), time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return _stats(wall, cpu)
+
+
+def reference_kernels(min_time_s: float = 0.5) -> list[dict]:
+    """The two reference kernels: a 64 MiB numpy copy and a 512 x 512 float64 matrix product."""
+    a = np.ones(8 * 2 ** 20)  # 64 MiB
+    out = np.empty_like(a)
+    m = np.random.default_rng(0).standard_normal((512, 512))
+    copy = _time(lambda: np.copyto(out, a), min_time_s)
+    dgemm = _time(lambda: m @ m, min_time_s)
+    return [{"benchmark": "reference: numpy copy 64 MiB", "batch": 1, **copy,
+             "state_steps_per_s": np.nan, "config": f"{2 * a.nbytes / copy['seconds_per_call'] / 1e9:.1f} GB/s moved"},
+            {"benchmark": "reference: dgemm 512x512", "batch": 1, **dgemm, "state_steps_per_s": np.nan,
+             "config": f"{2 * 512 ** 3 / dgemm['seconds_per_call'] / 1e9:.1f} GFLOP/s"}]
 
 
 def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> list[dict]:
@@ -54,9 +81,8 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
             return comfort.pmv_ppd(x1[:, 3], t_rad, v, 40.0, 1.2, 0.5)
 
         for label, fn in (("plant step", step), ("plant step + PMV", step_pmv)):
-            s = _time(fn, min_time_s)
-            rows.append({"benchmark": label, "batch": b, "seconds_per_call": s,
-                         "state_steps_per_s": b / s})
+            t = _time(fn, min_time_s)
+            rows.append({"benchmark": label, "batch": b, **t, "state_steps_per_s": b / t["seconds_per_call"]})
     return rows
 
 
@@ -80,9 +106,8 @@ def prediction_throughput(batches=(64, 1024), min_time_s: float = 0.5) -> list[d
         ds = training.generate("id", b, 1, seed=0, params=p)
         x, u, d, _ = ds.pairs()
         for name, m in loaded.items():
-            s = _time(lambda: m.predict(x, u, d), min_time_s)
-            rows.append({"benchmark": f"predict {name}", "batch": b, "seconds_per_call": s,
-                         "state_steps_per_s": b / s})
+            t = _time(lambda: m.predict(x, u, d), min_time_s)
+            rows.append({"benchmark": f"predict {name}", "batch": b, **t, "state_steps_per_s": b / t["seconds_per_call"]})
     return rows
 
 
@@ -112,9 +137,9 @@ def rollout_cost(batch: int = 64, horizon: int = 30, min_time_s: float = 0.5) ->
         if hasattr(m, "rollout"):
             variants.append(("stepping predict", lambda m=m: stepwise(m)))
         for how, fn in variants:
-            s = _time(fn, min_time_s)
-            rows.append({"benchmark": f"rollout {name}", "batch": batch, "seconds_per_call": s,
-                         "state_steps_per_s": batch * horizon / s, "config": f"H={horizon}, {how}"})
+            t = _time(fn, min_time_s)
+            rows.append({"benchmark": f"rollout {name}", "batch": batch, **t,
+                         "state_steps_per_s": batch * horizon / t["seconds_per_call"], "config": f"H={horizon}, {how}"})
     return rows
 
 
@@ -122,16 +147,17 @@ class _Timed:
     """Wraps a controller and records the wall time of every ``act``."""
 
     def __init__(self, ctrl):
-        self.ctrl, self.times = ctrl, []
+        self.ctrl, self.times, self.cpu = ctrl, [], []
         self.name = ctrl.name
 
     def reset(self, scenario, seed):
         self.ctrl.reset(scenario, seed)
 
     def act(self, obs, forecast):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         u = self.ctrl.act(obs, forecast)
         self.times.append(time.perf_counter() - t0)
+        self.cpu.append(time.process_time() - c0)
         return u
 
 
@@ -156,8 +182,8 @@ def mpc_decision_times(scenario_key: str = "E", cycles=("us06",), names=None) ->
         ctrl = _Timed(control.CEMMPC(loaded[name], cfg))
         episode.run_episode(sc, ctrl, 0, forecaster=control.Forecaster(horizon=cfg.horizon))
         t = np.array(ctrl.times[1:])  # the first decision runs more iterations (cold start)
-        rows.append({"benchmark": f"MPC decision {name}", "batch": cfg.samples,
-                     "seconds_per_call": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
+        rows.append({"benchmark": f"MPC decision {name}", "batch": cfg.samples, **_stats(t, ctrl.cpu[1:]),
+                     "p99_s": float(np.percentile(t, 99)),
                      "time_ratio": float(np.median(t)) / CONTROL_DT_S,
                      "config": f"H={cfg.horizon} N={cfg.samples} elites={cfg.elites} iters={cfg.iterations}"})
     return rows
@@ -177,14 +203,15 @@ def mpc_lockstep_times(n_members: int = 15, scenario_key: str = "E", cycles=("us
     if not loaded:
         return []
     model = loaded["sciml"]
-    times = []
+    times, cpu = [], []
 
     class _Timed(control.CEMMPC):
         @staticmethod
         def act_batch(mpcs, observations, forecasts):
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             out = control.CEMMPC.act_batch(mpcs, observations, forecasts)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
             return out
 
     sc = dataclasses.replace(scenarios.get(scenario_key), cycles=tuple(cycles))
@@ -194,13 +221,14 @@ def mpc_lockstep_times(n_members: int = 15, scenario_key: str = "E", cycles=("us
                          forecasters=[control.Forecaster(horizon=cfg.horizon) for _ in seeds])
     t = np.array(times[1:]) / n_members
     return [{"benchmark": f"MPC decision sciml, {n_members} in lock-step (per member)", "batch": cfg.samples * n_members,
-             "seconds_per_call": float(np.median(t)), "p99_s": float(np.percentile(t, 99)),
+             **_stats(t, np.array(cpu[1:]) / n_members), "p99_s": float(np.percentile(t, 99)),
              "time_ratio": float(np.median(t)) / CONTROL_DT_S,
              "config": f"H={cfg.horizon} N={cfg.samples} elites={cfg.elites} iters={cfg.iterations}"}]
 
 
-def fmu_step_cost(n_steps: int = 2000) -> list[dict]:
-    """Wall time per 1 s plant step through :class:`openev.fmu.FMUPlant` and the Python plant."""
+def fmu_step_cost(n_steps: int = 400, reps: int = 5) -> list[dict]:
+    """Wall and CPU time per 1 s plant step through :class:`openev.fmu.FMUPlant` and the Python plant
+    (``reps`` blocks of ``n_steps`` steps)."""
     from .fmu.plant import FMUPlant
     from .plant import PythonPlant
 
@@ -208,18 +236,18 @@ def fmu_step_cost(n_steps: int = 2000) -> list[dict]:
     u = np.array([0.8, 0.7, 0.5, 0.3, 0.3])
     d = np.tile([10e3, 308.15, 800.0, 2.0], (n_steps, 1))
     rows = []
-    try:
-        plants = [("FMU plant step (FMPy)", FMUPlant(PlantParams())), ("Python plant step (episode)", PythonPlant())]
-    except FileNotFoundError as e:
-        print(f"skipping the FMU: {e}")
-        plants = [("Python plant step (episode)", PythonPlant())]
+    plants = [("FMU plant step (FMPy)", FMUPlant(PlantParams())), ("Python plant step (episode)", PythonPlant())]
     for label, pl in plants:
-        pl.reset(x0)
-        pl.advance(u, d[:10])
-        t0 = time.perf_counter()
-        pl.advance(u, d)
-        s = (time.perf_counter() - t0) / n_steps
-        rows.append({"benchmark": label, "batch": 1, "seconds_per_call": s, "state_steps_per_s": 1.0 / s})
+        wall, cpu = [], []
+        for _ in range(reps):
+            pl.reset(x0)
+            pl.advance(u, d[:10])
+            c0, t0 = time.process_time(), time.perf_counter()
+            pl.advance(u, d)
+            wall.append((time.perf_counter() - t0) / n_steps)
+            cpu.append((time.process_time() - c0) / n_steps)
+        t = _stats(wall, cpu)
+        rows.append({"benchmark": label, "batch": 1, **t, "state_steps_per_s": 1.0 / t["seconds_per_call"]})
         if hasattr(pl, "close"):
             pl.close()
     return rows
@@ -230,12 +258,22 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="shorter timing loops")
     args = ap.parse_args(argv)
     t_min = 0.2 if args.quick else 1.0
+    ref_before = reference_kernels(t_min)
     rows = plant_step_throughput(min_time_s=t_min) + prediction_throughput(min_time_s=t_min)
     rows += rollout_cost(min_time_s=t_min)
     rows += fmu_step_cost()
     rows += mpc_decision_times(names=["sciml", "nominal"] if args.quick else None)
     rows += mpc_lockstep_times(n_members=4 if args.quick else 15)
+    ref_after = reference_kernels(t_min)
+    ref = {r["benchmark"]: float(np.median([r["seconds_per_call"], a["seconds_per_call"]]))
+           for r, a in zip(ref_before, ref_after)}
+    for r, a in zip(ref_before, ref_after):  # the references as rows: their spread over the run, start to end
+        rows.append(r | {"wall_min_s": min(r["wall_min_s"], a["wall_min_s"]),
+                         "wall_max_s": max(r["wall_max_s"], a["wall_max_s"]), "seconds_per_call": ref[r["benchmark"]],
+                         "config": f"{r['config']} at the start, {a['config']} at the end"})
     df = pd.DataFrame(rows)
+    df["per_copy"] = df.seconds_per_call / ref["reference: numpy copy 64 MiB"]
+    df["per_dgemm"] = df.seconds_per_call / ref["reference: dgemm 512x512"]
     df["machine"] = f"{platform.processor() or platform.machine()} x{os.cpu_count()}"
     paths.RESULTS.mkdir(exist_ok=True)
     df.to_csv(paths.RESULTS / "bench.csv", index=False, float_format="%.6g", lineterminator="\n")
