@@ -504,12 +504,17 @@ def derive(name: str, loaded: dict[str, pd.DataFrame] | None = None) -> Derived:
     return fn(*(loaded[e] if e in loaded else ex.load(e) for e in inputs))
 
 
-def differences() -> list[str]:
-    """Every derived file whose committed text differs from its re-derivation from ``results/runs``."""
+def check() -> tuple[list[str], int]:
+    """(every derived file whose committed text differs from its re-derivation, the number of files compared).
+
+    Each derivation runs once on runs loaded once; the README's claims block is compared with
+    the claims derivation's Markdown, every value ``.tex`` with its full-precision CSV twin.
+    """
     loaded = {e: ex.load(e) for e in {e for inputs, _ in DERIVATIONS.values() for e in inputs}}
+    outputs = {name: derive(name, loaded).outputs for name in DERIVATIONS}
     out = []
     readme = paths.ROOT / "README.md"
-    md = claims().outputs[paths.TABLES / "tab00_claims.md"]
+    md = outputs["claims"][paths.TABLES / "tab00_claims.md"]
     if readme.is_file() and readme_with_claims(readme.read_text(encoding="utf-8"), md) != readme.read_text(encoding="utf-8"):
         out.append("README.md: the claims table differs from its re-derivation from results/values")
     for tex in sorted(paths.VALUES.glob("*.tex")):  # every macro file against its full-precision twin
@@ -518,8 +523,8 @@ def differences() -> list[str]:
             v = pd.read_csv(twin, keep_default_na=False, dtype=str)
             if report.render_values(tex.stem, dict(zip(v.macro, v.text)))[tex] != tex.read_text(encoding="utf-8"):
                 out.append(f"{tex.relative_to(paths.ROOT)} differs from its twin {twin.name} (edited by hand?)")
-    for name in DERIVATIONS:
-        for path, text in derive(name, loaded).outputs.items():
+    for name, rendered in outputs.items():
+        for path, text in rendered.items():
             committed = Path(path)
             if not committed.is_file():
                 out.append(f"{committed.relative_to(paths.ROOT)} is missing (derivation {name!r})")
@@ -529,4 +534,9 @@ def differences() -> list[str]:
                 show = lambda lines: lines[first] if first < len(lines) else "<end of file>"  # noqa: E731
                 out.append(f"{committed.relative_to(paths.ROOT)} differs from its re-derivation from results/runs "
                            f"({name!r}), line {first + 1}: committed {show(old)!r}, derived {show(new)!r}")
-    return out
+    return out, sum(len(r) for r in outputs.values())
+
+
+def differences() -> list[str]:
+    """Every derived file whose committed text differs from its re-derivation from ``results/runs`` (:func:`check`)."""
+    return check()[0]

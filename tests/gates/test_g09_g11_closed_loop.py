@@ -158,8 +158,7 @@ def test_g13_committed_runs_come_from_the_current_inputs(gate):
 
 def test_g13_tables_and_macros_rederive_from_the_runs(gate):
     """Every table and value macro that follows from the runs alone, re-derived and compared byte for byte."""
-    diffs = derived.differences()
-    n = sum(len(derived.derive(name).outputs) for name in derived.DERIVATIONS)
+    diffs, n = derived.check()
     ok = gate("G13", "tables and value macros re-derived from the committed runs, files that differ", CLAIM13,
               f"{len(diffs)} of {n}" + (f": {diffs[0]}" if diffs else ""), "0", not diffs)
     assert ok, "\n".join(diffs)
