@@ -197,6 +197,29 @@ class CabinParams(_Checked):
     q_occ_W: float = P(80.0, "W", 50.0, 150.0, "ashrae2021", "sensible heat per seated occupant")
 
 
+# --------------------------------------------------------------------------- body
+@dataclass(frozen=True)
+class BodyParams(_Checked):
+    """The car body the sun and the sky see (:mod:`openev.physics.body`), also the EnergyPlus zone's geometry."""
+
+    length_m: float = P(1.9, "m", 1.2, 3.0, "assumed", "cabin length, dash to rear panel (a compact car's cabin)")
+    width_m: float = P(1.4, "m", 1.0, 2.0, "assumed", "cabin width")
+    height_m: float = P(1.0, "m", 0.8, 1.6, "assumed", "cabin height, floor to roof")
+    belt_m: float = P(0.45, "m", 0.2, 0.8, "assumed", "height of the dash panel / belt line where the windshield starts")
+    rake_deg: float = P(60.0, "deg", 40.0, 70.0, "assumed",
+                        "windshield rake from vertical (passenger cars: 55-65 deg)")
+    frame_m: float = P(0.1, "m", 0.02, 0.3, "assumed", "frame width around the windshield and the side windows")
+    side_window_bottom_m: float = P(0.5, "m", 0.3, 0.8, "assumed", "lower edge of the side and rear windows")
+    side_window_top_m: float = P(0.9, "m", 0.6, 1.2, "assumed", "upper edge of the side and rear windows")
+    tau_glazing: float = P(0.396, "1", 0.1, 0.9, "eplus_eng",
+                           "normal-incidence solar transmittance of the glass: EnergyPlus's simple-glazing "
+                           "correlation for U 5.6 W/(m2 K), SHGC 0.55")
+    alpha_body: float = P(0.6, "1", 0.2, 0.95, "assumed", "solar absorptance of the painted steel shell")
+    emissivity: float = P(0.9, "1", 0.7, 0.95, "eplus_eng", "thermal emissivity of the shell and glazing (grey)")
+    h_natural_W_m2K43: float = P(1.31, "W/(m2.K^(4/3))", 0.5, 2.0, "mowitt",
+                                 "natural part of the outside convection, h_n |dT|^(1/3) (TARP/Walton)")
+
+
 # --------------------------------------------------------------------------- air quality
 @dataclass(frozen=True)
 class AirQualityParams(_Checked):
@@ -281,6 +304,7 @@ class PlantParams:
     battery: BatteryParams = field(default_factory=BatteryParams)
     heat_pump: HeatPumpParams = field(default_factory=HeatPumpParams)
     cabin: CabinParams = field(default_factory=CabinParams)
+    body: BodyParams = field(default_factory=BodyParams)
     air: AirQualityParams = field(default_factory=AirQualityParams)
     comfort: ComfortParams = field(default_factory=ComfortParams)
     guards: GuardParams = field(default_factory=GuardParams)

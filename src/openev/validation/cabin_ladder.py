@@ -21,12 +21,10 @@ Rungs (``RUNGS``)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pandas as pd
 
-from ..physics import exterior
+from ..physics import body, exterior
 from . import energyplus as ep
 
 SITE = {"latitude_deg": 39.74, "longitude_deg": -105.18, "altitude_m": 1829.0, "tz": "Etc/GMT+7"}  # the IDF's Site:Location
@@ -40,33 +38,9 @@ GLASS_EMISSIVITY = 0.84  # soda-lime glass
 C_GLASS = 2500.0 * 840.0 * 0.004 * 2.43  # 4 mm of glass over the IDF's 2.43 m2 of glazing [J/K]
 
 
-@dataclass(frozen=True)
-class Surface:
-    name: str
-    kind: str  # Window or opaque
-    area_m2: float
-    tilt_deg: float
-    azimuth_deg: float
-    sunlit: bool
-
-
-def surfaces() -> list[Surface]:
-    """The IDF's surfaces with area, tilt from horizontal and azimuth clockwise from north (+y is north)."""
-    out = []
-    geo = ep.geometry()
-    win_area = {}
-    for name, (kind, _, verts, parent) in geo.items():
-        v = np.array(verts, dtype=float)
-        n = ep._normal(verts)
-        area = 0.5 * np.linalg.norm(sum(np.cross(v[i], v[(i + 1) % len(v)]) for i in range(len(v))))
-        if kind == "Window":
-            win_area[parent] = win_area.get(parent, 0.0) + area
-        tilt = float(np.degrees(np.arccos(np.clip(n[2], -1, 1))))
-        az = float(np.degrees(np.arctan2(n[0], n[1])) % 360.0)
-        out.append(Surface(name, "Window" if kind == "Window" else "opaque", float(area), tilt, az, kind != "Floor"))
-    # an opaque parent's area net of its windows
-    return [Surface(s.name, s.kind, s.area_m2 - win_area.get(s.name, 0.0), s.tilt_deg, s.azimuth_deg, s.sunlit)
-            for s in out]
+def surfaces() -> list[body.Surface]:
+    """The IDF's surfaces with net area, tilt from horizontal and azimuth clockwise from north (+y is north)."""
+    return body.surfaces(ep.BODY)
 
 
 def drivers(d: pd.DataFrame) -> dict[str, np.ndarray]:
@@ -89,9 +63,9 @@ def drivers(d: pd.DataFrame) -> dict[str, np.ndarray]:
 
     dni_extra = pvlib.irradiance.get_extra_radiation(times).to_numpy()
     airmass = pvlib.atmosphere.get_relative_airmass(sun["zenith"])
-    q_glaz = np.zeros(len(d))
+    q_glaz, q_body = body.solar_gains_W(sun["zenith"], sun["azimuth"], dni, ghi, dhi, ep.BODY, 1.0,
+                                        dni_extra_W_m2=dni_extra, airmass=airmass)
     q_glass_inc = np.zeros(len(d))  # irradiance x area on the glazing (what the glass itself absorbs a share of)
-    q_body = np.zeros(len(d))
     a_sky = a_gnd = a_ext = 0.0
     part = {"Window": [0.0, 0.0], "opaque": [0.0, 0.0]}  # sky-equivalent and ground/air-equivalent areas
     for s in surfaces():
@@ -103,17 +77,10 @@ def drivers(d: pd.DataFrame) -> dict[str, np.ndarray]:
         part[s.kind][0] += s.area_m2 * f_sky * beta_sky
         part[s.kind][1] += s.area_m2 * (1.0 - f_sky * beta_sky)
         a_ext += s.area_m2
-        if not s.sunlit:
-            continue
-        poa = exterior.plane_of_array_W_m2(s.tilt_deg, s.azimuth_deg, sun["zenith"], sun["azimuth"], dni, ghi, dhi,
-                                           dni_extra_W_m2=dni_extra, airmass=airmass)
-        if s.kind == "Window":
-            k_beam = exterior.glazing_transmittance(poa["aoi"], 1.0)
-            k_diff = float(exterior.glazing_transmittance(exterior.DIFFUSE_AOI_DEG, 1.0))
-            q_glaz += s.area_m2 * (poa["beam"] * k_beam + (poa["sky"] + poa["ground"]) * k_diff)
+        if s.sunlit and s.kind == "Window":
+            poa = exterior.plane_of_array_W_m2(s.tilt_deg, s.azimuth_deg, sun["zenith"], sun["azimuth"], dni, ghi,
+                                               dhi, dni_extra_W_m2=dni_extra, airmass=airmass)
             q_glass_inc += s.area_m2 * (poa["beam"] + poa["sky"] + poa["ground"])
-        else:
-            q_body += s.area_m2 * (poa["beam"] + poa["sky"] + poa["ground"])
     return {"t_amb_K": d.t_amb_C.to_numpy() + 273.15, "t_sky_K": exterior.sky_temperature_K(d.ir_horiz_W_m2.to_numpy()),
             "wind_m_s": d.wind_m_s.to_numpy(), "q_glaz_W": q_glaz, "q_body_W": q_body, "ghi_W_m2": ghi,
             "sun_altitude_deg": 90.0 - sun["zenith"], "a_sky_m2": a_sky, "a_gnd_m2": a_gnd, "a_ext_m2": a_ext,

@@ -33,62 +33,24 @@ import numpy as np
 import pandas as pd
 
 from .. import paths
-from ..params import CabinParams, PlantParams
-from ..physics import cabin
+from ..params import BodyParams, CabinParams, PlantParams
+from ..physics import body, cabin
 
 DIR = paths.DATA / "energyplus"
 IDF = DIR / "cabin.idf"
 OUTPUTS = DIR / "outputs.csv"
 RUN_PERIOD = (7, 18, 7, 27)  # begin month/day, end month/day (the first two days settle the soak)
 ID_DAY, VAL_DAY = (7, 20), (7, 25)  # identification and held-out validation days
-L_M, W_M, H_M = 1.9, 1.4, 1.0  # length, width, height
-BELT_M = 0.45  # height of the dash panel / belt line, where the windshield starts
-RAKE_DEG = 60.0  # windshield rake from vertical
-RAKE_M = (H_M - BELT_M) * float(np.tan(np.radians(RAKE_DEG)))  # the windshield's run, belt line to roof
-
-
-def _quad(*pts) -> list[tuple[float, float, float]]:
-    return [tuple(float(c) for c in p) for p in pts]
-
-
-def _normal(verts) -> np.ndarray:
-    v = np.array(verts)
-    n = np.zeros(3)
-    for a, b in zip(v, np.roll(v, -1, axis=0)):  # Newell's method
-        n += [(a[1] - b[1]) * (a[2] + b[2]), (a[2] - b[2]) * (a[0] + b[0]), (a[0] - b[0]) * (a[1] + b[1])]
-    return n / np.linalg.norm(n)
+BODY = BodyParams()  # the car's geometry, shared with the plant's exterior (openev.physics.body)
+L_M, W_M, H_M, BELT_M = BODY.length_m, BODY.width_m, BODY.height_m, BODY.belt_m
+RAKE_DEG = BODY.rake_deg  # windshield rake from vertical
+RAKE_M = body.rake_run_m(BODY)  # the windshield's run, belt line to roof
+_normal = body.normal
 
 
 def geometry() -> dict:
-    """Opaque surfaces and windows: name -> (kind, outward direction, vertices, parent)."""
-    L, W, H, R, B = L_M, W_M, H_M, RAKE_M, BELT_M
-    s = {
-        "Floor": ("Floor", (0, 0, -1), _quad((W, L, 0), (W, 0, 0), (0, 0, 0), (0, L, 0)), None),
-        "Roof": ("Roof", (0, 0, 1), _quad((0, L, H), (0, R, H), (W, R, H), (W, L, H)), None),
-        "Dash": ("Wall", (0, -1, 0), _quad((0, 0, B), (0, 0, 0), (W, 0, 0), (W, 0, B)), None),
-        "Windshield_Face": ("Wall", (0, -1, 1), _quad((0, R, H), (0, 0, B), (W, 0, B), (W, R, H)), None),
-        "Rear": ("Wall", (0, 1, 0), _quad((W, L, H), (W, L, 0), (0, L, 0), (0, L, H)), None),
-        "Door_East": ("Wall", (1, 0, 0), _quad((W, R, H), (W, 0, B), (W, 0, 0), (W, L, 0), (W, L, H)), None),
-        "Door_West": ("Wall", (-1, 0, 0), _quad((0, L, H), (0, L, 0), (0, 0, 0), (0, 0, B), (0, R, H)), None),
-    }
-    def on_rake(x, f):  # point on the windshield plane at fraction f of its height above the belt line
-        return (x, R * f, B + (H - B) * f)
-
-    def rake_y(z):  # the windshield's run at height z
-        return R * max(z - B, 0.0) / (H - B)
-    s["Windshield"] = ("Window", (0, -1, 1), _quad(on_rake(0.1, 0.9), on_rake(0.1, 0.1), on_rake(W - 0.1, 0.1),
-                                                   on_rake(W - 0.1, 0.9)), "Windshield_Face")
-    z0, z1 = 0.5, 0.9
-    s["Window_East"] = ("Window", (1, 0, 0), _quad((W, rake_y(z1) + 0.1, z1), (W, rake_y(z0) + 0.1, z0),
-                                                  (W, L - 0.2, z0), (W, L - 0.2, z1)), "Door_East")
-    s["Window_West"] = ("Window", (-1, 0, 0), _quad((0, L - 0.2, z1), (0, L - 0.2, z0), (0, rake_y(z0) + 0.1, z0),
-                                                   (0, rake_y(z1) + 0.1, z1)), "Door_West")
-    s["Window_Rear"] = ("Window", (0, 1, 0), _quad((W - 0.15, L, z1), (W - 0.15, L, z0), (0.15, L, z0), (0.15, L, z1)),
-                        "Rear")
-    for name, (_, out, verts, _) in s.items():
-        if np.dot(_normal(verts), out) <= 0:
-            raise AssertionError(f"surface {name} is wound inwards")
-    return s
+    """Opaque surfaces and windows: name -> (kind, outward direction, vertices, parent) (:func:`openev.physics.body.vertices`)."""
+    return body.vertices(BODY)
 
 
 def glazing_area_m2() -> float:
