@@ -6,6 +6,7 @@ A page may contain these markers (each on its own line):
 ``{{ csv: results/<path>.csv }}``    a generated CSV (a results table, the gate table) as a Markdown table
 ``{{ md: results/<path>.md }}``      a generated Markdown file (the claims table)
 ``{{ parameters }}``                 the parameter table of :mod:`openev.params` (value, unit, bounds, source)
+``{{ code: <path> }}``               a file of the repository verbatim, as a code block
 
 The build fails when a signal of the vocabulary has no meaning below, or a meaning names a
 signal that no longer exists, so the page cannot drift from the code.
@@ -115,7 +116,15 @@ def parameters_table() -> str:
     return "\n".join(rows)
 
 
-MARKER = re.compile(r"^\{\{\s*(vocabulary|parameters|csv:\s*(\S+)|md:\s*(\S+))\s*\}\}\s*$", re.M)
+MARKER = re.compile(r"^\{\{\s*(vocabulary|parameters|csv:\s*(\S+)|md:\s*(\S+)|code:\s*(\S+))\s*\}\}\s*$", re.M)
+
+
+def code_file(rel: str) -> str:
+    path = ROOT / rel
+    if not path.is_file():
+        raise FileNotFoundError(f"{rel} is missing")
+    lang = {".toml": "toml", ".py": "python", ".csv": "text"}.get(path.suffix, "text")
+    return f"```{lang}\n{path.read_text(encoding='utf-8').rstrip()}\n```"
 
 
 def on_page_markdown(markdown: str, **_) -> str:
@@ -126,6 +135,8 @@ def on_page_markdown(markdown: str, **_) -> str:
             return parameters_table()
         if m.group(2):
             return csv_table(m.group(2))
+        if m.group(4):
+            return code_file(m.group(4))
         return md_file(m.group(3))
 
     return MARKER.sub(sub, markdown)

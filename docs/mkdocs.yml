@@ -10,6 +10,7 @@ nav:
   - Home: index.md
   - The model: model.md
   - Signal vocabulary: vocabulary.md
+  - Scenario files: scenarios.md
   - Models and controllers: models-and-controllers.md
   - Plug in a controller: controllers.md
   - "Tutorial: score a new controller": tutorial.py

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def _cmd_data(args: argparse.Namespace) -> int:
@@ -35,9 +36,11 @@ def _cmd_params(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from . import experiments
+    from . import experiments, scenarios
 
-    run = experiments.Run("cli", args.scenario, args.controller, args.model if args.controller == "mpc" else "",
+    spec = str(Path(args.scenario).resolve()) if scenarios.is_file_spec(args.scenario) else args.scenario
+    scenarios.get(spec)  # a bad key or file is reported before anything runs
+    run = experiments.Run("cli", spec, args.controller, args.model if args.controller == "mpc" else "",
                           args.variant, args.seed)
     res = experiments.execute(run, args.trajectory_dir)
     for k in ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct", "aging_h", "violation_s",
@@ -77,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("paths", nargs="+")
     p.set_defaults(func=_cmd_notebook)
     p = sub.add_parser("run", help="run one closed-loop episode and print its KPIs")
-    p.add_argument("--scenario", required=True, help="A, C, D, E, REAL_hot or REAL_cold")
+    p.add_argument("--scenario", required=True, metavar="KEY|FILE",
+                   help="a paper scenario (A, C, D, E, REAL_hot, REAL_cold) or the path of a scenario file (*.toml)")
     p.add_argument("--controller", default="mpc", choices=["mpc", "rule_based"])
     p.add_argument("--model", default="sciml", help="prediction model of the MPC")
     p.add_argument("--seed", type=int, default=0)
@@ -100,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="module:factory or path/to/file.py:factory (the module or file is imported, i.e. executed)")
     p.add_argument("--plant", default="python", choices=["python", "fmu"])
     p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 per scenario (>= 6 for statistics)")
-    p.add_argument("--scenarios", nargs="*", default=None, help="scenario keys (default: all six)")
+    p.add_argument("--scenarios", nargs="*", default=None, metavar="KEY|FILE",
+                   help="paper scenario keys or scenario files (*.toml) (default: the six paper scenarios)")
     p.add_argument("--out", default="evaluation", help="folder for kpis.csv, gains.csv, stats.csv and the "
                    "finished runs of your controller (runs_yours.jsonl: a rerun resumes from them)")
     p.add_argument("--decision-timeout", type=float, default=None, metavar="S",

@@ -150,9 +150,9 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
         raise ValueError(f"--seeds must be a positive integer (seeds 0..N-1), got {seeds!r}")
     if decision_timeout_s is not None and not decision_timeout_s > 0:
         raise ValueError(f"--decision-timeout must be positive seconds, got {decision_timeout_s!r}")
-    keys = list(keys or scenarios.SCENARIOS)
+    keys = [str(Path(k).resolve()) if scenarios.is_file_spec(k) else k for k in (keys or scenarios.SCENARIOS)]
     for k in keys:
-        scenarios.get(k)  # an unknown key is an error now, not after the other scenarios ran
+        scenarios.get(k)  # an unknown key or a bad scenario file is an error now, not after the other scenarios ran
     factory = load_factory(spec)
     _Checked(factory(), spec, keys[0], 0, None)  # the factory returns a controller (checked once, up front)
     out = check_out(out) if out is not None else None

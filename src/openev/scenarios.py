@@ -1,8 +1,28 @@
-"""The six benchmark scenarios, as data.
+"""The benchmark scenarios, as data: one TOML file each.
 
 A scenario names its drive cycles (played back to back), its weather (TMY3 window or the
 fixed conditions of a regulatory test), its initial state, occupancy, cabin setpoint,
-clothing and metabolic rate, and its per-seed noise.  :meth:`Scenario.disturbances` and
+clothing and metabolic rate, and its per-seed noise.  The six paper scenarios are the files
+in ``openev/scenario_files/`` (:data:`SCENARIOS`); :func:`get` also takes the path of any
+scenario file of the same format (:func:`from_file`, which names the field a bad file gets
+wrong), so a new scenario needs no code.  The format::
+
+    key = "mine"                         # the scenario's name in tables and run keys
+    label = "My trip"                    # optional: a reader's name (default: the key)
+    description = "..."                  # optional
+    cycles = ["udds", "trip.csv"]        # bundled EPA cycles, or CSV files (time_s, speed_m_s[, grade]) at 1 Hz
+
+    [weather]                            # either fixed conditions ...
+    t_amb_C = 35.0
+    i_sol_W_m2 = 850.0
+    # ... or a window of a TMY3 year: a bundled site or the path of any EPW file
+    # site = "tampa" | "weather/my_city.epw";  month = 7;  day = 15;  start_hour = 15.0
+
+    [initial]                            # soc, t_batt_C, t_air_C, t_trim_C, co2_ppm
+    [cabin]                              # n_occ, t_set_C, met, clo, rh_pct (optional, 40)
+    [noise]                              # optional: the fields of Noise
+
+Relative paths are relative to the scenario file.  :meth:`Scenario.disturbances` and
 :meth:`Scenario.initial_state` turn (scenario, seed) into the exact inputs of a run; every
 random draw comes from a Generator seeded by (scenario key, seed), so a pair of controllers
 compared on the same seed sees the same disturbances.
@@ -10,9 +30,12 @@ compared on the same seed sees the same disturbances.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
+import tomllib
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -146,57 +169,166 @@ def _ou(rng: np.random.Generator, n: int, tau_s: float) -> np.ndarray:
     return lfilter([1.0], [1.0, -a], e)
 
 
-SUMMER = dict(met=1.2, clo=0.5)
-WINTER = dict(met=1.2, clo=1.0)
-
-SCENARIOS: dict[str, Scenario] = {s.key: s for s in [
-    Scenario("A", "A hot-soak",
-             "SC03 x3 at its regulatory test conditions (35 degC, 850 W/m^2) after a hot soak in the sun",
-             ("sc03", "sc03", "sc03"), FixedWeather(c_to_k(35.0).item(), 850.0),
-             soc0=0.85, t_batt0_K=c_to_k(33.0).item(), t_air0_K=c_to_k(55.0).item(),
-             t_trim0_K=c_to_k(62.0).item(), co2_0_ppm=420.0, n_occ=1, t_set_K=c_to_k(22.0).item(), **SUMMER),
-    Scenario("C", "C ventilation",
-             "UDDS x2 with four occupants at 30 degC: CO2 and fresh-air load compete",
-             ("udds", "udds"), FixedWeather(c_to_k(30.0).item(), 600.0),
-             soc0=0.80, t_batt0_K=c_to_k(28.0).item(), t_air0_K=c_to_k(32.0).item(),
-             t_trim0_K=c_to_k(34.0).item(), co2_0_ppm=600.0, n_occ=4, t_set_K=c_to_k(22.0).item(), **SUMMER),
-    Scenario("D", "D long mixed",
-             "UDDS + HWFET + US06 + UDDS back to back, Golden CO TMY3 on 20 July from 11:00",
-             ("udds", "hwfet", "us06", "udds"), TMYWeather("golden", 7, 20, 11.0),
-             soc0=0.90, t_batt0_K=c_to_k(27.0).item(), t_air0_K=c_to_k(40.0).item(),
-             t_trim0_K=c_to_k(45.0).item(), co2_0_ppm=420.0, n_occ=2, t_set_K=c_to_k(22.0).item(), **SUMMER),
-    Scenario("E", "E cabin-battery co-cooling",
-             "US06 + HWFET + US06 at 42 degC and 900 W/m^2 with a hot cabin and a hot pack: the split matters",
-             ("us06", "hwfet", "us06"), FixedWeather(c_to_k(42.0).item(), 900.0),
-             soc0=0.85, t_batt0_K=c_to_k(38.0).item(), t_air0_K=c_to_k(50.0).item(),
-             t_trim0_K=c_to_k(58.0).item(), co2_0_ppm=420.0, n_occ=2, t_set_K=c_to_k(22.0).item(), **SUMMER),
-    Scenario("REAL_hot", "REAL hot US06",
-             "US06 x3 on the hottest TMY3 day of Golden CO (13 July) from 14:00",
-             ("us06", "us06", "us06"), TMYWeather("golden", 7, 13, 14.0),
-             soc0=0.85, t_batt0_K=c_to_k(32.0).item(), t_air0_K=c_to_k(50.0).item(),
-             t_trim0_K=c_to_k(56.0).item(), co2_0_ppm=420.0, n_occ=2, t_set_K=c_to_k(22.0).item(), **SUMMER),
-    Scenario("REAL_cold", "REAL cold UDDS",
-             "UDDS x2 on the coldest TMY3 day of Golden CO (18 December) from 08:00, cold-soaked car",
-             ("udds", "udds"), TMYWeather("golden", 12, 18, 8.0),
-             soc0=0.90, t_batt0_K=c_to_k(-18.0).item(), t_air0_K=c_to_k(-20.0).item(),
-             t_trim0_K=c_to_k(-20.0).item(), co2_0_ppm=420.0, n_occ=2, t_set_K=c_to_k(22.0).item(), **WINTER),
-]}
+class ScenarioFileError(ValueError):
+    """A scenario file is malformed; the message names the file and the field."""
 
 
-def get(key: str) -> Scenario:
-    """The scenario named ``key`` (one of :data:`SCENARIOS`); a clear error for any other name."""
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenario_files"
+PAPER_KEYS = ("A", "C", "D", "E", "REAL_hot", "REAL_cold")  # the paper's order
+
+_TOP = {"key": str, "label": str, "description": str, "cycles": list, "weather": dict, "initial": dict,
+        "cabin": dict, "noise": dict}
+_INITIAL = {"soc": (0.0, 1.0), "t_batt_C": (-60.0, 90.0), "t_air_C": (-60.0, 90.0), "t_trim_C": (-60.0, 100.0),
+            "co2_ppm": (300.0, 5000.0)}
+_CABIN = {"n_occ": (0, 9), "t_set_C": (10.0, 35.0), "met": (0.8, 4.0), "clo": (0.0, 2.0), "rh_pct": (0.0, 100.0)}
+_FIXED = {"t_amb_C": (-60.0, 60.0), "i_sol_W_m2": (0.0, 1400.0)}
+_TMY = {"site": None, "month": (1, 12), "day": (1, 31), "start_hour": (0.0, 24.0)}
+
+
+def _number(path: Path, name: str, value, bounds, integer: bool = False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not isinstance(value, int)):
+        kind = "an integer" if integer else "a number"
+        raise ScenarioFileError(f"{path}: field {name!r} must be {kind}, got {value!r}")
+    lo, hi = bounds
+    if not (lo <= value <= hi) or value != value:
+        raise ScenarioFileError(f"{path}: field {name!r} = {value!r} is outside [{lo:g}, {hi:g}]")
+    return value
+
+
+def _table(path: Path, raw: dict, section: str, spec: dict, optional=()) -> dict:
+    got = raw.get(section)
+    if not isinstance(got, dict):
+        raise ScenarioFileError(f"{path}: missing table [{section}]")
+    unknown = sorted(set(got) - set(spec))
+    if unknown:
+        raise ScenarioFileError(f"{path}: unknown field {section}.{unknown[0]!r} (expected {sorted(spec)})")
+    missing = [k for k in spec if k not in got and k not in optional]
+    if missing:
+        raise ScenarioFileError(f"{path}: missing field {section}.{missing[0]!r}")
+    return got
+
+
+def _resolve(path: Path, name: str) -> str:
+    """A bundled name stays a name; anything that looks like a file is resolved against the scenario's folder."""
+    if "/" in name or "\\" in name or name.endswith((".csv", ".epw")):
+        p = (path.parent / name).resolve()
+        if not p.is_file():
+            raise ScenarioFileError(f"{path}: {name!r} is not a file ({p})")
+        return str(p)
+    return name
+
+
+def from_file(path) -> Scenario:
+    """Read a scenario file (format in the module docstring).
+
+    Raises
+    ------
+    ScenarioFileError
+        naming the file and the field: unknown or missing fields, wrong types, values outside
+        their range, unknown cycles or sites, files that do not exist.
+    """
+    path = Path(path)
     try:
-        return SCENARIOS[key]
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioFileError(f"scenario file {path} does not exist") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioFileError(f"{path}: not valid TOML: {e}") from None
+    unknown = sorted(set(raw) - set(_TOP))
+    if unknown:
+        raise ScenarioFileError(f"{path}: unknown field {unknown[0]!r} (expected {sorted(_TOP)})")
+    for name in ("key", "cycles"):
+        if name not in raw:
+            raise ScenarioFileError(f"{path}: missing field {name!r}")
+    for name, kind in _TOP.items():
+        if name in raw and not isinstance(raw[name], kind):
+            raise ScenarioFileError(f"{path}: field {name!r} must be a {kind.__name__}, got {raw[name]!r}")
+    if not raw["cycles"] or not all(isinstance(c, str) for c in raw["cycles"]):
+        raise ScenarioFileError(f"{path}: field 'cycles' must be a non-empty list of cycle names or CSV paths")
+    cycles = tuple(_resolve(path, c) for c in raw["cycles"])
+    bad = [c for c in cycles if "/" not in c and c.lower() not in data.CYCLES]
+    if bad:
+        raise ScenarioFileError(f"{path}: field 'cycles': unknown cycle {bad[0]!r} (bundled: {list(data.CYCLES)}, "
+                                "or the path of a CSV file)")
+    w = raw.get("weather")
+    if not isinstance(w, dict):
+        raise ScenarioFileError(f"{path}: missing table [weather]")
+    if "site" in w:
+        w = _table(path, raw, "weather", _TMY)
+        site = w["site"]
+        if not isinstance(site, str):
+            raise ScenarioFileError(f"{path}: field 'weather.site' must be a site name or an EPW path")
+        site = _resolve(path, site)
+        if "/" not in site and site not in data.WEATHER_SITES:
+            raise ScenarioFileError(f"{path}: field 'weather.site': unknown site {site!r} "
+                                    f"(bundled: {sorted(data.WEATHER_SITES)}, or the path of an EPW file)")
+        weather = TMYWeather(site, _number(path, "weather.month", w["month"], _TMY["month"], integer=True),
+                             _number(path, "weather.day", w["day"], _TMY["day"], integer=True),
+                             float(_number(path, "weather.start_hour", w["start_hour"], _TMY["start_hour"])))
+    else:
+        w = _table(path, raw, "weather", _FIXED)
+        weather = FixedWeather(c_to_k(float(_number(path, "weather.t_amb_C", w["t_amb_C"], _FIXED["t_amb_C"]))).item(),
+                               float(_number(path, "weather.i_sol_W_m2", w["i_sol_W_m2"], _FIXED["i_sol_W_m2"])))
+    ini = _table(path, raw, "initial", _INITIAL)
+    cab = _table(path, raw, "cabin", _CABIN, optional=("rh_pct",))
+    val = {f"initial.{k}": _number(path, f"initial.{k}", ini[k], b) for k, b in _INITIAL.items()}
+    val |= {f"cabin.{k}": _number(path, f"cabin.{k}", cab[k], b, integer=(k == "n_occ"))
+            for k, b in _CABIN.items() if k in cab}
+    noise = Noise()
+    if "noise" in raw:
+        names = [f.name for f in dataclasses.fields(Noise)]
+        unknown = sorted(set(raw["noise"]) - set(names))
+        if unknown:
+            raise ScenarioFileError(f"{path}: unknown field noise.{unknown[0]!r} (expected {names})")
+        bounds = {n: (1e-9, 1e7) if n == "tau_s" else (0.0, 100.0) for n in names}
+        noise = Noise(**{k: float(_number(path, f"noise.{k}", v, bounds[k])) for k, v in raw["noise"].items()})
+    key = raw["key"]
+    if not key or any(ch.isspace() for ch in key):
+        raise ScenarioFileError(f"{path}: field 'key' must be a non-empty name without spaces, got {key!r}")
+    return Scenario(key, raw.get("label", key), raw.get("description", ""), cycles, weather,
+                    soc0=float(val["initial.soc"]), t_batt0_K=c_to_k(float(val["initial.t_batt_C"])).item(),
+                    t_air0_K=c_to_k(float(val["initial.t_air_C"])).item(),
+                    t_trim0_K=c_to_k(float(val["initial.t_trim_C"])).item(), co2_0_ppm=float(val["initial.co2_ppm"]),
+                    n_occ=int(val["cabin.n_occ"]), t_set_K=c_to_k(float(val["cabin.t_set_C"])).item(),
+                    met=float(val["cabin.met"]), clo=float(val["cabin.clo"]),
+                    rh_pct=float(val.get("cabin.rh_pct", 40.0)), noise=noise)
+
+
+SCENARIOS: dict[str, Scenario] = {k: from_file(SCENARIO_DIR / f"{k}.toml") for k in PAPER_KEYS}
+
+
+def is_file_spec(spec: str) -> bool:
+    """Whether a scenario argument names a file rather than a bundled key."""
+    return str(spec).endswith(".toml") or "/" in str(spec)
+
+
+def get(spec: str) -> Scenario:
+    """The scenario named ``spec``: a key of :data:`SCENARIOS` or the path of a scenario file."""
+    if isinstance(spec, Scenario):
+        return spec
+    if is_file_spec(spec):
+        return from_file(spec)
+    try:
+        return SCENARIOS[spec]
     except KeyError:
-        raise KeyError(f"unknown scenario {key!r}; choose one of {list(SCENARIOS)}") from None
+        raise KeyError(f"unknown scenario {spec!r}; choose one of {list(SCENARIOS)} or give the path of a "
+                       "scenario file (*.toml)") from None
 
 
-def definition_digest(key: str) -> str:
-    """sha256 of a scenario's full definition (every field, weather and noise included).
+def definition_digest(spec: str) -> str:
+    """sha256 of a scenario's full definition (every field, weather and noise included) and of the
+    content of every file it reads that is not a bundled, manifest-checked input (an EPW or cycle CSV
+    given by path).
 
-    Part of each run's cache key, so a scenario redefined under the same key is rerun
-    rather than served from the cache."""
-    blob = json.dumps(asdict(get(key)), sort_keys=True, default=repr)
+    Part of each run's cache key, so a scenario redefined under the same key, or a weather file
+    edited in place, is rerun rather than served from the cache."""
+    sc = get(spec)
+    blob = json.dumps(asdict(sc), sort_keys=True, default=repr)
+    files = [c for c in sc.cycles if "/" in c]
+    if isinstance(sc.weather, TMYWeather) and "/" in sc.weather.site:
+        files.append(sc.weather.site)
+    for f in files:
+        blob += "|" + hashlib.sha256(Path(f).read_bytes()).hexdigest()
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
