@@ -35,14 +35,15 @@ import hashlib
 import json
 import tomllib
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from . import data
-from .params import VehicleParams
-from .physics import roadload
+from .params import BodyParams, VehicleParams
+from .physics import body, exterior, roadload
 from .units import c_to_k
 from .vocabulary import STATES
 
@@ -104,6 +105,7 @@ class Scenario:
     clo: float
     rh_pct: float = 40.0
     noise: Noise = field(default_factory=Noise)
+    heading_deg: float | None = None  # where the car's front faces (clockwise from north); None: averaged
 
     # ------------------------------------------------------------------ draws
     def rng(self, seed: int, stream: str = "disturbance") -> np.random.Generator:
@@ -125,8 +127,17 @@ class Scenario:
     def duration_s(self) -> float:
         return float(len(self.speed_trace()) - 1)
 
-    def disturbances(self, seed: int, vehicle: VehicleParams | None = None) -> pd.DataFrame:
-        """1 Hz disturbance frame: ``time_s, speed_m_s, p_trac_W, t_amb_K, i_sol_W_m2, n_occ``."""
+    def disturbances(self, seed: int, vehicle: VehicleParams | None = None,
+                     body_params: BodyParams | None = None) -> pd.DataFrame:
+        """1 Hz disturbance frame: ``time_s, speed_m_s, p_trac_W, t_amb_K, i_sol_W_m2, n_occ`` and the
+        exterior the body sees: ``t_sky_K``, ``q_glaz_W`` (solar power the glazing transmits),
+        ``q_body_W`` (irradiance times area on the sunlit opaque body), ``v_air_m_s`` (air speed over
+        the body: wind and the vehicle's own speed).
+
+        The passing clouds of a seed scale the global irradiance and both solar sums alike; the
+        sky temperature comes from the weather file's horizontal infrared radiation (a fixed-weather
+        test cell: its walls at the cell's air temperature, the lamps overhead, no wind).
+        """
         vehicle = vehicle or VehicleParams()
         rng = self.rng(seed)
         trace = self.speed_trace()
@@ -135,18 +146,19 @@ class Scenario:
         scale = 1.0 + nz.speed_rel * float(np.clip(rng.standard_normal(), -2.5, 2.5))
         v = trace["speed_m_s"].to_numpy() * scale
         p_trac = roadload.trace_traction_power(v, trace["grade"].to_numpy(), vehicle)
-        if isinstance(self.weather, TMYWeather):
-            w = data.weather_window(self.weather.site, self.weather.month, self.weather.day,
-                                    self.weather.start_hour, float(n - 1))
-            t_amb, i_sol = w["t_amb_K"].to_numpy(), w["i_sol_W_m2"].to_numpy()
-        else:
-            t_amb = np.full(n, self.weather.t_amb_K)
-            i_sol = np.full(n, self.weather.i_sol_W_m2)
+        ext = _exterior_base(self.weather, n, self.heading_deg, body_params or BodyParams())
+        t_amb, i_sol = ext["t_amb_K"], ext["i_sol_W_m2"]
         offset = nz.t_amb_offset_K * rng.standard_normal()
         t_amb = t_amb + offset + nz.t_amb_ou_K * _ou(rng, n, nz.tau_s)
-        i_sol = np.maximum(i_sol * (1.0 + nz.solar_rel * _ou(rng, n, nz.tau_s / 2)), 0.0)
+        clouds = 1.0 + nz.solar_rel * _ou(rng, n, nz.tau_s / 2)
+        i_sol = np.maximum(i_sol * clouds, 0.0)
+        t_sky = t_amb if isinstance(self.weather, FixedWeather) else ext["t_sky_K"]
+        v_seg, _ = roadload.segment_kinematics(v)
         return pd.DataFrame({"time_s": trace["time_s"].to_numpy(), "speed_m_s": v, "p_trac_W": p_trac,
-                             "t_amb_K": t_amb, "i_sol_W_m2": i_sol, "n_occ": np.full(n, float(self.n_occ))})
+                             "t_amb_K": t_amb, "i_sol_W_m2": i_sol, "n_occ": np.full(n, float(self.n_occ)),
+                             "t_sky_K": t_sky, "q_glaz_W": np.maximum(ext["q_glaz_W"] * clouds, 0.0),
+                             "q_body_W": np.maximum(ext["q_body_W"] * clouds, 0.0),
+                             "v_air_m_s": np.hypot(v_seg, ext["wind_m_s"])})
 
     def initial_state(self, seed: int) -> np.ndarray:
         """Initial plant state ``x0`` (core = surface: a pack at rest is isothermal)."""
@@ -157,6 +169,43 @@ class Scenario:
                        self.t_trim0_K + dc, self.co2_0_ppm])
         assert len(x0) == len(STATES)
         return x0
+
+
+HEADINGS_DEG = tuple(range(0, 360, 45))  # the headings a heading-averaged trip is averaged over
+SOLAR_DT_S = 60.0  # sun position and transposition every minute, interpolated to the 1 s steps
+
+
+@lru_cache(maxsize=64)
+def _exterior_base(weather, n: int, heading_deg, body_params: BodyParams) -> dict[str, np.ndarray]:
+    """The seed-independent exterior of a trip of ``n`` samples: ambient, irradiance, sky, wind and the
+    sun on glazing and body (pvlib: sun position, Perez transposition) for ``heading_deg`` or averaged
+    over :data:`HEADINGS_DEG`."""
+    headings = HEADINGS_DEG if heading_deg is None else (float(heading_deg),)
+    t = np.arange(n, dtype=float)
+    if isinstance(weather, FixedWeather):  # a test cell: lamps overhead, walls at the cell's temperature
+        zen = np.zeros(n)
+        q_glaz, q_body = body.solar_gains_W(zen, np.full(n, 180.0), np.full(n, weather.i_sol_W_m2),
+                                            np.full(n, weather.i_sol_W_m2), np.zeros(n), body_params,
+                                            body_params.tau_glazing, headings)
+        return {"t_amb_K": np.full(n, weather.t_amb_K), "i_sol_W_m2": np.full(n, weather.i_sol_W_m2),
+                "t_sky_K": np.full(n, weather.t_amb_K), "wind_m_s": np.zeros(n), "q_glaz_W": q_glaz,
+                "q_body_W": q_body}
+    import pvlib
+
+    w = data.weather_window(weather.site, weather.month, weather.day, weather.start_hour, float(n - 1))
+    site = data.epw_site(weather.site)
+    coarse = np.arange(0.0, n - 1 + SOLAR_DT_S, SOLAR_DT_S)
+    stamp = pd.Timestamp(2001, weather.month, weather.day, tz=f"Etc/GMT{-int(site['tz_hours']):+d}")
+    times = stamp + pd.to_timedelta(weather.start_hour * 3600.0 + coarse, unit="s")
+    sun = exterior.solar_position(times, site["latitude"], site["longitude"], site["altitude_m"])
+    pick = lambda col: np.interp(coarse, w["time_s"].to_numpy(), w[col].to_numpy())  # noqa: E731
+    q_glaz, q_body = body.solar_gains_W(sun["zenith"], sun["azimuth"], pick("dni_W_m2"), pick("i_sol_W_m2"),
+                                        pick("dhi_W_m2"), body_params, body_params.tau_glazing, headings,
+                                        dni_extra_W_m2=pvlib.irradiance.get_extra_radiation(times).to_numpy(),
+                                        airmass=pvlib.atmosphere.get_relative_airmass(sun["zenith"]))
+    return {"t_amb_K": w["t_amb_K"].to_numpy(), "i_sol_W_m2": w["i_sol_W_m2"].to_numpy(),
+            "t_sky_K": exterior.sky_temperature_K(w["ir_horiz_W_m2"].to_numpy()), "wind_m_s": w["wind_m_s"].to_numpy(),
+            "q_glaz_W": np.interp(t, coarse, q_glaz), "q_body_W": np.interp(t, coarse, q_body)}
 
 
 def _ou(rng: np.random.Generator, n: int, tau_s: float) -> np.ndarray:
