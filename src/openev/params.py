@@ -175,22 +175,20 @@ class HeatPumpParams(_Checked):
 # --------------------------------------------------------------------------- cabin
 @dataclass(frozen=True)
 class CabinParams(_Checked):
-    """Two-node cabin (air with fast surfaces; trim/interior mass)."""
+    """Three-node cabin: air (with the fast surfaces), interior (trim and internal mass), outer envelope."""
 
     volume_m3: float = P(2.6, "m3", 1.5, 6.0, "assumed", "cabin air volume of a compact four-seater")
-    c_air_J_K: float = P(2.0e4, "J/K", 3e3, 1e5, "assumed",
+    c_air_J_K: float = P(2.0e4, "J/K", 1.5e3, 1e5, "assumed",
                          "air node: 3 kg of air plus the fast surface layers coupled to it (marcos2014)")
     c_trim_J_K: float = P(8.0e4, "J/K", 2e4, 5e5, "assumed",
                           "interior surface layers (seats, dashboard, panels) active on trip time scales")
-    ua_W_K: float = P(13.4, "W/K", 2.0, 100.0, "reduced",
-                      "air-to-ambient conductance not through the shell mass (seals, vents, leakage paths)")
-    ua_trim_W_K: float = P(22.7, "W/K", 5.0, 150.0, "reduced",
-                           "shell (glazing, roof, doors, floor) to ambient; steady total with ua_W_K "
-                           "~30 W/K, the scale of marcos2014")
-    h_at_W_K: float = P(93.1, "W/K", 10.0, 400.0, "reduced", "air-to-trim convection, ~10 m^2 at 10 W/(m^2 K)")
-    solar_aperture_m2: float = P(0.9, "m2", 0.1, 3.0, "assumed",
-                                 "glazing area x SHGC x projection: solar gain = aperture x I_sol")
-    beta_trim: float = P(0.842, "1", 0.0, 1.0, "reduced", "share of the solar gain absorbed by the trim")
+    c_env_J_K: float = P(4.7e4, "J/K", 1e4, 3e5, "reduced",
+                         "outer envelope: steel shell, glazing and the felt behind them")
+    h_at_W_K: float = P(93.1, "W/K", 5.0, 400.0, "reduced", "air-to-interior convection, ~10 m^2 at 10 W/(m^2 K)")
+    h_ae_W_K: float = P(34.0, "W/K", 5.0, 400.0, "reduced", "air-to-envelope convection (inner faces of shell and glass)")
+    h_forced_W_m2K_per_m_s: float = P(1.71, "W/(m2.K)/(m/s)", 0.5, 6.0, "reduced",
+                                      "forced part of the outside convection per m/s of air speed over the body")
+    beta_trim: float = P(0.842, "1", 0.0, 1.0, "reduced", "share of the transmitted sun absorbed by the interior")
     m_inf_kg_s: float = P(0.004, "kg/s", 0.0, 0.05, "assumed", "infiltration of outside air (~4 air changes/h)")
     cp_air_J_kgK: float = P(1006.0, "J/(kg.K)", 1000.0, 1010.0, "ashrae2021", "specific heat of air")
     rho_air_kg_m3: float = P(1.2, "kg/m3", 0.9, 1.4, "ashrae2021", "air density for the CO2 balance")

@@ -1,20 +1,20 @@
-"""The coupled plant: battery, heat pump with capacity split, two-node cabin, CO2.
+"""The coupled plant: battery, heat pump with capacity split, three-node cabin, CO2.
 
 The state, input and disturbance vectors are those of :mod:`openev.vocabulary`::
 
-    state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm]
+    state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm, t_env_K]
     input        u = [u_comp, u_blow, u_pump, f_fresh, s_batt]       each in [0, 1]
-    disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ]
+    disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ, t_sky_K, q_glaz_W, q_body_W, v_air_m_s]
 
 This module composes the balances of :mod:`openev.physics` (it writes none of its own):
 :func:`flows` evaluates every power and heat flow of an instant, :func:`derivatives` the
-six state derivatives, :func:`step` one explicit-Euler step at ``dt = 1 s`` (the fastest
+seven state derivatives, :func:`step` one explicit-Euler step at ``dt = 1 s`` (the fastest
 time constant, the cabin air node, is ~50 s), so the discrete energy, charge and CO2
 balances close to round-off (:func:`balance_residuals`).  :class:`PythonPlant` gives it
 the stateful ``reset``/``advance`` interface of an episode (the FMU plant has the same).
 
-Every function is pure and vectorised over a leading batch axis ``B``: ``x[B, 6]``,
-``u[B, 5]``, ``d[B, 4]``.
+Every function is pure and vectorised over a leading batch axis ``B``: ``x[B, 7]``,
+``u[B, 5]``, ``d[B, 8]``.
 """
 
 from __future__ import annotations
@@ -62,10 +62,10 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
                          f"min {u[:, j].min():.6g}, max {u[:, j].max():.6g}")
     if (x[:, 0] < 0.0).any() or (x[:, 0] > 1.0).any():
         raise ValueError("state 'soc' outside [0, 1]")
-    if (x[:, 1:5] < 150.0).any() or (d[:, 1] < 150.0).any():
+    if (x[:, [1, 2, 3, 4, 6]] < 150.0).any() or (d[:, [1, 4]] < 150.0).any():
         raise ValueError("temperatures must be in kelvin (values below 150 K look like Celsius)")
-    if (d[:, 3] < 0.0).any() or (d[:, 2] < 0.0).any():
-        raise ValueError("disturbances 'n_occ' and 'i_sol_W_m2' must be non-negative")
+    if (d[:, [2, 3, 5, 6, 7]] < 0.0).any():
+        raise ValueError("disturbances 'i_sol_W_m2', 'n_occ', 'q_glaz_W', 'q_body_W' and 'v_air_m_s' must be non-negative")
     for arr, names, ranges, what in ((x, STATES, STATE_RANGE, "state"), (d, DISTURBANCES, DISTURBANCE_RANGE, "disturbance")):
         for j, name in enumerate(names):
             lo, hi = ranges[name]
@@ -81,9 +81,9 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
 
     Parameters
     ----------
-    x : numpy.ndarray, shape (B, 6)
+    x : numpy.ndarray, shape (B, 7)
     u : numpy.ndarray, shape (B, 5)
-    d : numpy.ndarray, shape (B, 4)
+    d : numpy.ndarray, shape (B, 8)
     p : PlantParams
 
     Returns
@@ -94,9 +94,9 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
         circuit rejects to ambient; ``p_*`` are electrical powers drawn from the pack.
     """
     b, hp, cab = p.battery, p.heat_pump, p.cabin
-    soc, t_core, t_surf, t_air, t_trim, co2 = x.T
+    soc, t_core, t_surf, t_air, t_trim, co2, t_env = x.T
     u_comp, u_blow, u_pump, f_fresh, s_batt = u.T
-    p_trac, t_amb, i_sol, n_occ = d.T
+    p_trac, t_amb, i_sol, n_occ, t_sky, q_glaz, q_body, v_air = d.T
 
     # heat pump: one capacity, split by s_batt, saturated by the approach temperatures
     cooling = heatpump.is_cooling(t_amb, hp)
@@ -129,8 +129,9 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
         "q_hp_amb_W": p_comp - q_cab - q_bat, "cooling": cooling.astype(float),
         "g_cs_W_K": battery.core_surface_conductance(u_pump, b),
         "q_batt_amb_W": b.ha_W_K * (t_surf - t_amb),
-        "q_sol_W": cabin.solar_gain_W(i_sol, cab), "q_occ_W": cabin.occupant_heat_W(n_occ, cab),
-        "q_env_W": cab.ua_W_K * (t_amb - t_air) + cab.ua_trim_W_K * (t_amb - t_trim), "m_fresh_kg_s": m_fresh,
+        "q_tr_W": q_glaz, "q_abs_W": cabin.body_absorbed_W(q_body, p.body),
+        "q_occ_W": cabin.occupant_heat_W(n_occ, cab),
+        "q_env_W": cabin.envelope_exterior_W(t_env, t_amb, t_sky, v_air, cab, p.body), "m_fresh_kg_s": m_fresh,
         "q_fresh_W": m_fresh * cab.cp_air_J_kgK * (t_amb - t_air),
         "q_air_trim_W": cab.h_at_W_K * (t_air - t_trim),
         "co2_gen_ppm_m3_s": air.co2_generation_ppm_m3_s(n_occ, p.air),
@@ -138,9 +139,9 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
 
 
 def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
-    """Time derivatives of the six states from the flows of :func:`flows` (each from its :mod:`openev.physics` balance)."""
+    """Time derivatives of the seven states from the flows of :func:`flows` (each from its :mod:`openev.physics` balance)."""
     b, cab = p.battery, p.cabin
-    _, t_core, t_surf, t_air, t_trim, co2 = x.T
+    _, t_core, t_surf, t_air, t_trim, co2, t_env = x.T
     t_amb = d[:, 1]
     q_cs = f["g_cs_W_K"] * (t_core - t_surf)
     dx = np.empty((f["i_A"].shape[0], N_X))
@@ -148,11 +149,11 @@ def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
     dx[:, 1] = battery.core_heat_W(f["q_gen_W"], q_cs) / b.c_core_J_K
     dx[:, 2] = battery.surface_heat_W(q_cs, f["q_batt_hvac_W"], f["p_pump_W"], t_surf, t_amb, b.ha_W_K) / b.c_surf_J_K
     g_amb = cabin.air_to_ambient_W_K(f["m_fresh_kg_s"], cab)
-    dx[:, 3] = cabin.air_heat_W(t_air, t_trim, t_amb, f["q_cab_hvac_W"], f["p_blow_W"], f["q_occ_W"], f["q_sol_W"],
-                                g_amb, cab.h_at_W_K, cab.beta_trim) / cab.c_air_J_K
-    dx[:, 4] = cabin.trim_heat_W(t_air, t_trim, t_amb, f["q_sol_W"], cab.ua_trim_W_K, cab.h_at_W_K,
-                                 cab.beta_trim) / cab.c_trim_J_K
+    dx[:, 3] = cabin.air_heat_W(t_air, t_trim, t_env, t_amb, f["q_cab_hvac_W"], f["p_blow_W"], f["q_occ_W"],
+                                f["q_tr_W"], g_amb, cab) / cab.c_air_J_K
+    dx[:, 4] = cabin.trim_heat_W(t_air, t_trim, f["q_tr_W"], cab) / cab.c_trim_J_K
     dx[:, 5] = air.co2_rate_ppm_s(co2, f["m_fresh_kg_s"], f["co2_gen_ppm_m3_s"], cab, p.air)
+    dx[:, 6] = cabin.envelope_heat_W(t_air, t_env, f["q_abs_W"], f["q_env_W"], cab) / cab.c_env_J_K
     return dx
 
 
@@ -185,7 +186,7 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
     ``electrical``  chemical power V_oc I = terminal load + Joule heat
     ``charge``      C_Ah 3600 dSOC = -I dt
     ``battery``     heat stored in core + surface = (Q_gen + Q_hvac + P_pump - hA dT) dt
-    ``cabin``       heat stored in air + trim = net gains of the cabin dt
+    ``cabin``       heat stored in air + interior + envelope = net gains of the cabin dt
     ``co2``         V dC = (n G - Q_fresh (C - C_amb)) dt
     ``vehicle``     whole-vehicle first law: chemical energy + solar + occupants =
                     traction + aux + heat stored + heat to ambient
@@ -198,7 +199,7 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
     dsoc = x_next[:, 0] - x[:, 0]
     d_core, d_surf = x_next[:, 1] - x[:, 1], x_next[:, 2] - x[:, 2]
     d_air, d_trim = x_next[:, 3] - x[:, 3], x_next[:, 4] - x[:, 4]
-    d_co2 = x_next[:, 5] - x[:, 5]
+    d_co2, d_env = x_next[:, 5] - x[:, 5], x_next[:, 6] - x[:, 6]
 
     eps = ULPS * np.finfo(float).eps
 
@@ -208,22 +209,23 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
         return np.maximum(np.abs(total) - eps * np.abs(stored), 0.0) / scale
 
     u_batt = b.c_core_J_K * np.abs(x[:, 1]) + b.c_surf_J_K * np.abs(x[:, 2])  # stored heat (scale)
-    u_cab = cab.c_air_J_K * np.abs(x[:, 3]) + cab.c_trim_J_K * np.abs(x[:, 4])
+    u_cab = cab.c_air_J_K * np.abs(x[:, 3]) + cab.c_trim_J_K * np.abs(x[:, 4]) + cab.c_env_J_K * np.abs(x[:, 6])
     e_chem = f["v_oc_V"] * f["i_A"] * dt_s
     s_batt = b.c_core_J_K * d_core + b.c_surf_J_K * d_surf
-    s_cab = cab.c_air_J_K * d_air + cab.c_trim_J_K * d_trim
-    q_cab_amb = -(f["q_env_W"] + f["q_fresh_W"])  # cabin heat lost to ambient (W)
+    s_cab = cab.c_air_J_K * d_air + cab.c_trim_J_K * d_trim + cab.c_env_J_K * d_env
+    q_cab_amb = -(f["q_env_W"] + f["q_fresh_W"])  # cabin heat lost to the outside: air, sky, ground (W)
+    q_sol = f["q_tr_W"] + f["q_abs_W"]  # solar heat the cabin takes in (W)
     return {
         "electrical": rel(e_chem, -f["p_load_W"] * dt_s, -f["q_gen_W"] * dt_s),
         "charge": rel(S_PER_H * b.capacity_Ah * dsoc, f["i_A"] * dt_s, stored=S_PER_H * b.capacity_Ah * x[:, 0]),
         "battery": rel(s_batt, -f["q_gen_W"] * dt_s, -f["q_batt_hvac_W"] * dt_s, -f["p_pump_W"] * dt_s,
                        f["q_batt_amb_W"] * dt_s, stored=u_batt),
         "cabin": rel(s_cab, -f["q_cab_hvac_W"] * dt_s, -f["p_blow_W"] * dt_s, -f["q_occ_W"] * dt_s,
-                     -f["q_sol_W"] * dt_s, q_cab_amb * dt_s, stored=u_cab),
+                     -q_sol * dt_s, q_cab_amb * dt_s, stored=u_cab),
         "co2": rel(cab.volume_m3 * d_co2, -f["co2_gen_ppm_m3_s"] * dt_s,
                    f["m_fresh_kg_s"] / cab.rho_air_kg_m3 * (x[:, 5] - aq.co2_amb_ppm) * dt_s,
                    stored=cab.volume_m3 * x[:, 5]),
-        "vehicle": rel(e_chem, f["q_sol_W"] * dt_s, f["q_occ_W"] * dt_s,
+        "vehicle": rel(e_chem, q_sol * dt_s, f["q_occ_W"] * dt_s,
                        -f["p_trac_W"] * dt_s, -p.vehicle.p_aux_W * np.ones_like(e_chem) * dt_s,
                        -s_batt, -s_cab, -f["q_hp_amb_W"] * dt_s, -f["q_batt_amb_W"] * dt_s, -q_cab_amb * dt_s,
                        stored=u_batt + u_cab),
@@ -241,13 +243,13 @@ class PythonPlant:
 
     def reset(self, x0) -> np.ndarray:
         self.x = np.asarray(x0, dtype=float).reshape(1, N_X).copy()
-        validate(self.x, np.zeros((1, N_U)), np.array([[0.0, 293.15, 0.0, 1.0]]))
+        validate(self.x, np.zeros((1, N_U)), np.array([[0.0, 293.15, 0.0, 1.0, 283.15, 0.0, 0.0, 0.0]]))
         return self.x[0].copy()
 
     def advance(self, u, d_block) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Hold ``u`` over the rows of ``d_block`` (one per 1 s step).
 
-        Returns the states *after* each step ``[n, 6]`` and the flows *during* each step.
+        Returns the states *after* each step ``[n, 7]`` and the flows *during* each step.
         """
         if self.x is None:
             raise RuntimeError("call reset(x0) before advance()")

@@ -4,9 +4,12 @@ This is the bottom layer of the library (it imports nothing of ``openev``).  The
 plant, the FMU's variable table, the prediction models, the controllers and every table
 use these names::
 
-    state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm]
+    state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm, t_env_K]
     input        u = [u_comp, u_blow, u_pump, f_fresh, s_batt]       each in [0, 1]
-    disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ]
+    disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ, t_sky_K, q_glaz_W, q_body_W, v_air_m_s]
+
+(the outer envelope ``t_env_K`` and the exterior disturbances were appended, so the older
+indices stay what they were)
     observed     y = [soc, t_batt_K, t_cab_K, co2_ppm]
 
 Interfaces
@@ -25,18 +28,20 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-STATES = ("soc", "t_core_K", "t_surf_K", "t_air_K", "t_trim_K", "co2_ppm")
+STATES = ("soc", "t_core_K", "t_surf_K", "t_air_K", "t_trim_K", "co2_ppm", "t_env_K")
 INPUTS = ("u_comp", "u_blow", "u_pump", "f_fresh", "s_batt")
-DISTURBANCES = ("p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ")
+DISTURBANCES = ("p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ", "t_sky_K", "q_glaz_W", "q_body_W", "v_air_m_s")
 OBSERVED = ("soc", "t_batt_K", "t_cab_K", "co2_ppm")
 N_X, N_U, N_D = len(STATES), len(INPUTS), len(DISTURBANCES)
-TEMPS = [1, 2, 3, 4]  # the four temperature columns of the state (t_core, t_surf, t_air, t_trim)
+TEMPS = [1, 2, 3, 4, 6]  # the temperature columns of the state (t_core, t_surf, t_air, t_trim, t_env)
 
 # physically admissible ranges (inclusive): what the plant, the FMU and the input checks accept
 STATE_RANGE = {"soc": (0.0, 1.0), "t_core_K": (200.0, 400.0), "t_surf_K": (200.0, 400.0),
-               "t_air_K": (200.0, 400.0), "t_trim_K": (200.0, 400.0), "co2_ppm": (0.0, 1e5)}
+               "t_air_K": (200.0, 400.0), "t_trim_K": (200.0, 400.0), "co2_ppm": (0.0, 1e5),
+               "t_env_K": (200.0, 400.0)}
 DISTURBANCE_RANGE = {"p_trac_W": (-5e5, 5e5), "t_amb_K": (200.0, 340.0), "i_sol_W_m2": (0.0, 1500.0),
-                     "n_occ": (0.0, 9.0)}
+                     "n_occ": (0.0, 9.0), "t_sky_K": (150.0, 340.0), "q_glaz_W": (0.0, 1e4), "q_body_W": (0.0, 5e4),
+                     "v_air_m_s": (0.0, 100.0)}
 
 DT_S = 1.0  # the plant's integration step [s]
 CONTROL_DT_S = 10.0  # the control step shared by every controller, prediction model and the MPC [s]

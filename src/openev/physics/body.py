@@ -16,6 +16,7 @@ for a heading (or averaged over headings): the plant's solar disturbances.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -98,7 +99,8 @@ def vertices(p: BodyParams) -> dict:
     return s
 
 
-def surfaces(p: BodyParams) -> list[Surface]:
+@lru_cache(maxsize=16)
+def surfaces(p: BodyParams) -> tuple[Surface, ...]:
     """The outside surfaces of a south-facing car, opaque parents net of their windows."""
     geo = vertices(p)
     win_area: dict[str, float] = {}
@@ -111,10 +113,11 @@ def surfaces(p: BodyParams) -> list[Surface]:
         tilt = float(np.degrees(np.arccos(np.clip(n[2], -1.0, 1.0))))
         az = float(np.degrees(np.arctan2(n[0], n[1])) % 360.0)
         raw.append(Surface(name, "Window" if kind == "Window" else "opaque", area, tilt, az, kind != "Floor"))
-    return [Surface(s.name, s.kind, s.area_m2 - win_area.get(s.name, 0.0), s.tilt_deg, s.azimuth_deg, s.sunlit)
-            for s in raw]
+    return tuple(Surface(s.name, s.kind, s.area_m2 - win_area.get(s.name, 0.0), s.tilt_deg, s.azimuth_deg, s.sunlit)
+                 for s in raw)
 
 
+@lru_cache(maxsize=16)
 def exterior_areas(p: BodyParams) -> dict[str, float]:
     """Areas of the envelope [m2]: ``a_ext`` in contact with outside air, ``a_sky`` the long-wave
     equivalent area that sees the sky and ``a_gnd`` the ground and the air (both at the dry-bulb).
@@ -127,7 +130,7 @@ def exterior_areas(p: BodyParams) -> dict[str, float]:
         f_sky = float(exterior.sky_view(s.tilt_deg))
         a_ext += s.area_m2
         a_sky += s.area_m2 * f_sky * np.sqrt(f_sky)
-    return {"a_ext_m2": a_ext, "a_sky_m2": a_sky, "a_gnd_m2": a_ext - a_sky}
+    return {"a_ext_m2": float(a_ext), "a_sky_m2": float(a_sky), "a_gnd_m2": float(a_ext - a_sky)}
 
 
 def solar_gains_W(sun_zenith_deg, sun_azimuth_deg, dni_W_m2, ghi_W_m2, dhi_W_m2, p: BodyParams,

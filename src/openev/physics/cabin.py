@@ -1,34 +1,34 @@
-"""Two-node cabin: an air node (air plus the light layers coupled to it) and a trim node.
+"""Three-node cabin: air (with the light layers coupled to it), interior (trim and internal mass)
+and the outer envelope (shell and glazing), with the exterior a weather file gives.
 
-The heat balances of the paper, one function each (arithmetic only: they take floats or
-arrays of any shape)::
+The heat balances, one function each (arithmetic and the closures of
+:mod:`openev.physics.exterior`; floats or arrays of any shape)::
 
-    C_air dT_air/dt  = Q_cab + P_blow + n q_occ + (1 - beta) Q_sol
-                       + (UA + m_fresh c_p)(T_amb - T_air) + h_at (T_trim - T_air)     air_heat_W()
-    C_trim dT_trim/dt = beta Q_sol + h_at (T_air - T_trim) + UA_trim (T_amb - T_trim)  trim_heat_W()
+    C_air dT_air/dt  = Q_cab + P_blow + n q_occ + (1 - beta) Q_tr + G_amb (T_amb - T_air)
+                       + h_at (T_trim - T_air) + h_ae (T_env - T_air)                     air_heat_W()
+    C_trim dT_trim/dt = beta Q_tr + h_at (T_air - T_trim)                                 trim_heat_W()
+    C_env dT_env/dt  = alpha Q_body + h_ae (T_air - T_env) + A_ext h_out (T_amb - T_env)
+                       + eps sigma [A_sky (T_sky^4 - T_env^4) + A_gnd (T_amb^4 - T_env^4)]  envelope_heat_W()
 
-with ``Q_sol = aperture x I_sol`` (:func:`solar_gain_W`) and the outside-air flow
-``m_fresh = f_fresh m_blow + m_inf`` (:func:`outside_air_kg_s`).  The conductances are
-arguments, so the real-data fits (``openev.validation.bmw``) and the EnergyPlus comparison
-call the same balance with their own identified values; :func:`linear_system` gives the
-passive cabin as matrices for an exact discretisation.
+``Q_tr`` is the solar power the glazing transmits and ``Q_body`` the irradiance on the sunlit
+body (disturbances from :func:`openev.physics.body.solar_gains_W`); ``G_amb = m_fresh c_p``
+the outside air the blower and the leaks bring (:func:`outside_air_kg_s`,
+:func:`air_to_ambient_W_K`); ``h_out = h_n |T_env - T_amb|^(1/3) + h_v V`` the outside convection
+at the air speed ``V`` over the body.  The interior exchanges with the air only: the ladder of
+structures fitted against EnergyPlus (``openev.validation.cabin_ladder``) drove an
+interior-envelope coupling to zero.
 
 References
 ----------
 marcos2014: D. Marcos et al., "The development and validation of a thermal model for the
 cabin of a vehicle", Appl. Therm. Eng. 66 (2014) 646-656, doi:10.1016/j.applthermaleng.2014.02.054.
+eplus_eng, mowitt: the exterior closures (:mod:`openev.physics.exterior`).
 """
 
 from __future__ import annotations
 
-import numpy as np
-
-from ..params import CabinParams
-
-
-def solar_gain_W(i_sol_W_m2, p: CabinParams):
-    """Solar heat entering the cabin [W]: ``solar_aperture_m2 x I_sol`` (glazing area x SHGC x projection)."""
-    return p.solar_aperture_m2 * i_sol_W_m2
+from ..params import BodyParams, CabinParams
+from . import body, exterior
 
 
 def occupant_heat_W(n_occ, p: CabinParams):
@@ -42,81 +42,46 @@ def outside_air_kg_s(f_fresh, m_blow_kg_s, p: CabinParams):
 
 
 def air_to_ambient_W_K(m_fresh_kg_s, p: CabinParams):
-    """Conductance of the air node to ambient [W/K]: leakage paths plus the outside-air flow's heat capacity rate."""
-    return p.ua_W_K + m_fresh_kg_s * p.cp_air_J_kgK
+    """Conductance of the air node to ambient [W/K]: the outside-air flow's heat capacity rate."""
+    return m_fresh_kg_s * p.cp_air_J_kgK
 
 
-def air_heat_W(t_air_K, t_trim_K, t_amb_K, q_hvac_W, p_blow_W, q_occ_W, q_sol_W, g_amb_W_K, h_at_W_K, beta_trim):
-    r"""Net heat into the air node [W] (the air balance's right-hand side).
+def body_absorbed_W(q_body_W, bp: BodyParams):
+    """Solar power the opaque body absorbs [W]: its absorptance times the irradiance on it."""
+    return bp.alpha_body * q_body_W
 
-    Parameters
-    ----------
-    t_air_K, t_trim_K, t_amb_K : array_like
-        Air, trim and ambient temperature [K].
-    q_hvac_W : array_like
-        HVAC heat delivered to the air [W] (negative when cooling).
-    p_blow_W : array_like
-        Blower power, dissipated in the air stream [W].
-    q_occ_W : array_like
-        Occupants' sensible heat [W].
-    q_sol_W : array_like
-        Solar gain [W]; the air node takes ``1 - beta_trim`` of it.
-    g_amb_W_K : array_like
-        Air-to-ambient conductance [W/K] (:func:`air_to_ambient_W_K`).
-    h_at_W_K : float
-        Air-to-trim convection [W/K].
-    beta_trim : float
-        Share of the solar gain absorbed by the trim [1].
 
-    Notes
-    -----
-    .. math:: Q_{cab} + P_{blow} + n q_{occ} + (1-\beta)Q_{sol} + G_{amb}(T_{amb}-T_{air})
-              + h_{at}(T_{trim}-T_{air})
+def air_heat_W(t_air_K, t_trim_K, t_env_K, t_amb_K, q_hvac_W, p_blow_W, q_occ_W, q_tr_W, g_amb_W_K, p: CabinParams):
+    r"""Net heat into the air node [W].
+
+    .. math:: Q_{cab} + P_{blow} + nq_{occ} + (1-\beta)Q_{tr} + G_{amb}(T_{amb}-T_{air})
+              + h_{at}(T_{trim}-T_{air}) + h_{ae}(T_{env}-T_{air})
     """
-    return (q_hvac_W + p_blow_W + q_occ_W + (1.0 - beta_trim) * q_sol_W
-            + g_amb_W_K * (t_amb_K - t_air_K) + h_at_W_K * (t_trim_K - t_air_K))
+    return (q_hvac_W + p_blow_W + q_occ_W + (1.0 - p.beta_trim) * q_tr_W + g_amb_W_K * (t_amb_K - t_air_K)
+            + p.h_at_W_K * (t_trim_K - t_air_K) + p.h_ae_W_K * (t_env_K - t_air_K))
 
 
-def trim_heat_W(t_air_K, t_trim_K, t_amb_K, q_sol_W, ua_trim_W_K, h_at_W_K, beta_trim):
-    r"""Net heat into the trim node [W]: :math:`\beta Q_{sol} + h_{at}(T_{air}-T_{trim}) + UA_{trim}(T_{amb}-T_{trim})`.
+def trim_heat_W(t_air_K, t_trim_K, q_tr_W, p: CabinParams):
+    r"""Net heat into the interior node [W]: :math:`\beta Q_{tr} + h_{at}(T_{air}-T_{trim})`."""
+    return p.beta_trim * q_tr_W + p.h_at_W_K * (t_air_K - t_trim_K)
 
-    Parameters
-    ----------
-    t_air_K, t_trim_K, t_amb_K : array_like
-        Air, trim and ambient temperature [K].
-    q_sol_W : array_like
-        Solar gain [W].
-    ua_trim_W_K : float
-        Shell (trim) to ambient conductance [W/K].
-    h_at_W_K : float
-        Air-to-trim convection [W/K].
-    beta_trim : float
-        Share of the solar gain absorbed by the trim [1].
+
+def envelope_exterior_W(t_env_K, t_amb_K, t_sky_K, v_air_m_s, p: CabinParams, bp: BodyParams):
+    r"""Heat the outside gives the envelope [W] (negative when it loses): convection and grey long-wave.
+
+    .. math:: A_{ext}h_{out}(T_{amb}-T_{env})
+              + \varepsilon\sigma[A_{sky}(T_{sky}^4-T_{env}^4) + A_{gnd}(T_{amb}^4-T_{env}^4)]
+
+    The ground is taken at the dry-bulb temperature (eplus_eng's default for a surface's ground view).
     """
-    return beta_trim * q_sol_W + h_at_W_K * (t_air_K - t_trim_K) + ua_trim_W_K * (t_amb_K - t_trim_K)
+    a = body.exterior_areas(bp)
+    h = exterior.convection_W_m2K(t_env_K, t_amb_K, v_air_m_s, bp.h_natural_W_m2K43, p.h_forced_W_m2K_per_m_s)
+    t4 = t_env_K ** 4
+    lw = bp.emissivity * exterior.SIGMA_W_M2K4 * (a["a_sky_m2"] * (t_sky_K ** 4 - t4) + a["a_gnd_m2"] * (t_amb_K ** 4 - t4))
+    return a["a_ext_m2"] * h * (t_amb_K - t_env_K) + lw
 
 
-def passive_heats_W(t_air_K, t_trim_K, t_amb_K, q_sol_W, p: CabinParams):
-    """Both balances of a parked cabin (no HVAC, no blower, no occupants; infiltration only) [W]."""
-    g = air_to_ambient_W_K(p.m_inf_kg_s, p)
-    return (air_heat_W(t_air_K, t_trim_K, t_amb_K, 0.0, 0.0, 0.0, q_sol_W, g, p.h_at_W_K, p.beta_trim),
-            trim_heat_W(t_air_K, t_trim_K, t_amb_K, q_sol_W, p.ua_trim_W_K, p.h_at_W_K, p.beta_trim))
-
-
-def linear_system(p: CabinParams) -> tuple[np.ndarray, np.ndarray]:
-    """The parked cabin as ``dT/dt = A T + B [T_amb, Q_sol]`` (``T = [T_air, T_trim]``).
-
-    Built by evaluating :func:`passive_heats_W` on unit vectors (the balances are linear
-    in temperatures and gains), so the matrices are the balances themselves, not a
-    second transcription.
-
-    Returns
-    -------
-    A : numpy.ndarray, shape (2, 2) [1/s]
-    B : numpy.ndarray, shape (2, 2) [K/s per K, K/s per W]
-    """
-    caps = np.array([p.c_air_J_K, p.c_trim_J_K])
-    unit = np.eye(4)  # columns: t_air, t_trim, t_amb, q_sol
-    cols = [np.array(passive_heats_W(e[0], e[1], e[2], e[3], p)) / caps for e in unit]
-    m = np.column_stack(cols)
-    return m[:, :2], m[:, 2:]
+def envelope_heat_W(t_air_K, t_env_K, q_abs_W, q_ext_W, p: CabinParams):
+    r"""Net heat into the envelope node [W]: :math:`\alpha Q_{body} + h_{ae}(T_{air}-T_{env}) + Q_{ext}`
+    with :math:`Q_{ext}` from :func:`envelope_exterior_W`."""
+    return q_abs_W + p.h_ae_W_K * (t_air_K - t_env_K) + q_ext_W
