@@ -77,7 +77,7 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
 
         def step_pmv():
             x1 = plant.step(x, u, d, p, check=False)
-            t_rad, v = comfort.cabin_comfort_inputs(x1[:, 3], x1[:, 4], u[:, 1], p.comfort)
+            t_rad, v = comfort.cabin_comfort_inputs(x1[:, 4], x1[:, 6], u[:, 1], p.comfort)
             return comfort.pmv_ppd(x1[:, 3], t_rad, v, 40.0, 1.2, 0.5)
 
         for label, fn in (("plant step", step), ("plant step + PMV", step_pmv)):

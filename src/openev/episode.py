@@ -152,7 +152,7 @@ def episode_frame(dist: pd.DataFrame, xs, us, rec, scenario: Scenario, params: P
     frame["speed_m_s"] = dist["speed_m_s"].to_numpy()
     for c, v in rec.items():
         frame[c] = v
-    t_rad, v_air = comfort.cabin_comfort_inputs(xs[:, 3], xs[:, 4], us[:, 1], params.comfort)
+    t_rad, v_air = comfort.cabin_comfort_inputs(xs[:, 4], xs[:, 6], us[:, 1], params.comfort)
     pmv, ppd = comfort.pmv_ppd(xs[:, 3], t_rad, v_air, scenario.rh_pct, scenario.met, scenario.clo)
     frame["pmv"], frame["ppd"] = pmv, ppd
     frame["severity"] = battery.aging_severity(xs[:, 1], rec["i_A"] / params.battery.capacity_Ah, params.battery)

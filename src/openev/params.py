@@ -242,7 +242,8 @@ class ComfortParams(_Checked):
     air_speed_min_m_s: float = P(0.1, "m/s", 0.0, 0.5, "iso7730", "air speed at the occupant, blower off")
     air_speed_blow_m_s: float = P(0.4, "m/s", 0.0, 1.5, "assumed", "added air speed at full blower")
     trim_view_factor: float = P(0.7, "1", 0.0, 1.0, "assumed",
-                                "share of the occupant's radiant view on the trim (rest: glazing at air temperature)")
+                                "share of the occupant's radiant view on the interior (rest: the envelope's inner faces, "
+                                "glazing and roof lining)")
 
 
 # --------------------------------------------------------------------------- guards and limits

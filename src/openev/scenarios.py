@@ -11,6 +11,7 @@ wrong), so a new scenario needs no code.  The format::
     label = "My trip"                    # optional: a reader's name (default: the key)
     description = "..."                  # optional
     cycles = ["udds", "trip.csv"]        # bundled EPA cycles, or CSV files (time_s, speed_m_s[, grade]) at 1 Hz
+    heading_deg = 90.0                   # optional: where the car's front faces; default: averaged over headings
 
     [weather]                            # either fixed conditions ...
     t_amb_C = 35.0
@@ -18,7 +19,7 @@ wrong), so a new scenario needs no code.  The format::
     # ... or a window of a TMY3 year: a bundled site or the path of any EPW file
     # site = "tampa" | "weather/my_city.epw";  month = 7;  day = 15;  start_hour = 15.0
 
-    [initial]                            # soc, t_batt_C, t_air_C, t_trim_C, co2_ppm
+    [initial]                            # soc, t_batt_C, t_air_C, t_trim_C, co2_ppm, t_env_C (optional)
     [cabin]                              # n_occ, t_set_C, met, clo, rh_pct (optional, 40)
     [noise]                              # optional: the fields of Noise
 
@@ -106,6 +107,7 @@ class Scenario:
     rh_pct: float = 40.0
     noise: Noise = field(default_factory=Noise)
     heading_deg: float | None = None  # where the car's front faces (clockwise from north); None: averaged
+    t_env0_K: float | None = None  # initial outer envelope; None: the interior's
 
     # ------------------------------------------------------------------ draws
     def rng(self, seed: int, stream: str = "disturbance") -> np.random.Generator:
@@ -165,8 +167,9 @@ class Scenario:
         rng = self.rng(seed, "initial")
         nz = self.noise
         dc, db = nz.x0_cabin_K * rng.standard_normal(), nz.x0_batt_K * rng.standard_normal()
+        t_env0 = self.t_trim0_K if self.t_env0_K is None else self.t_env0_K
         x0 = np.array([self.soc0, self.t_batt0_K + db, self.t_batt0_K + db, self.t_air0_K + dc,
-                       self.t_trim0_K + dc, self.co2_0_ppm])
+                       self.t_trim0_K + dc, self.co2_0_ppm, t_env0 + dc])
         assert len(x0) == len(STATES)
         return x0
 
@@ -225,10 +228,10 @@ class ScenarioFileError(ValueError):
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenario_files"
 PAPER_KEYS = ("A", "C", "D", "E", "REAL_hot", "REAL_cold")  # the paper's order
 
-_TOP = {"key": str, "label": str, "description": str, "cycles": list, "weather": dict, "initial": dict,
-        "cabin": dict, "noise": dict}
+_TOP = {"key": str, "label": str, "description": str, "cycles": list, "heading_deg": (int, float), "weather": dict,
+        "initial": dict, "cabin": dict, "noise": dict}
 _INITIAL = {"soc": (0.0, 1.0), "t_batt_C": (-60.0, 90.0), "t_air_C": (-60.0, 90.0), "t_trim_C": (-60.0, 100.0),
-            "co2_ppm": (300.0, 5000.0)}
+            "co2_ppm": (300.0, 5000.0), "t_env_C": (-60.0, 110.0)}
 _CABIN = {"n_occ": (0, 9), "t_set_C": (10.0, 35.0), "met": (0.8, 4.0), "clo": (0.0, 2.0), "rh_pct": (0.0, 100.0)}
 _FIXED = {"t_amb_C": (-60.0, 60.0), "i_sol_W_m2": (0.0, 1400.0)}
 _TMY = {"site": None, "month": (1, 12), "day": (1, 31), "start_hour": (0.0, 24.0)}
@@ -290,8 +293,9 @@ def from_file(path) -> Scenario:
         if name not in raw:
             raise ScenarioFileError(f"{path}: missing field {name!r}")
     for name, kind in _TOP.items():
-        if name in raw and not isinstance(raw[name], kind):
-            raise ScenarioFileError(f"{path}: field {name!r} must be a {kind.__name__}, got {raw[name]!r}")
+        if name in raw and (not isinstance(raw[name], kind) or isinstance(raw[name], bool)):
+            what = "number" if isinstance(kind, tuple) else kind.__name__
+            raise ScenarioFileError(f"{path}: field {name!r} must be a {what}, got {raw[name]!r}")
     if not raw["cycles"] or not all(isinstance(c, str) for c in raw["cycles"]):
         raise ScenarioFileError(f"{path}: field 'cycles' must be a non-empty list of cycle names or CSV paths")
     cycles = tuple(_resolve(path, c) for c in raw["cycles"])
@@ -318,9 +322,9 @@ def from_file(path) -> Scenario:
         w = _table(path, raw, "weather", _FIXED)
         weather = FixedWeather(c_to_k(float(_number(path, "weather.t_amb_C", w["t_amb_C"], _FIXED["t_amb_C"]))).item(),
                                float(_number(path, "weather.i_sol_W_m2", w["i_sol_W_m2"], _FIXED["i_sol_W_m2"])))
-    ini = _table(path, raw, "initial", _INITIAL)
+    ini = _table(path, raw, "initial", _INITIAL, optional=("t_env_C",))
     cab = _table(path, raw, "cabin", _CABIN, optional=("rh_pct",))
-    val = {f"initial.{k}": _number(path, f"initial.{k}", ini[k], b) for k, b in _INITIAL.items()}
+    val = {f"initial.{k}": _number(path, f"initial.{k}", ini[k], b) for k, b in _INITIAL.items() if k in ini}
     val |= {f"cabin.{k}": _number(path, f"cabin.{k}", cab[k], b, integer=(k == "n_occ"))
             for k, b in _CABIN.items() if k in cab}
     noise = Noise()
@@ -331,6 +335,9 @@ def from_file(path) -> Scenario:
             raise ScenarioFileError(f"{path}: unknown field noise.{unknown[0]!r} (expected {names})")
         bounds = {n: (1e-9, 1e7) if n == "tau_s" else (0.0, 100.0) for n in names}
         noise = Noise(**{k: float(_number(path, f"noise.{k}", v, bounds[k])) for k, v in raw["noise"].items()})
+    heading = None
+    if "heading_deg" in raw:
+        heading = float(_number(path, "heading_deg", raw["heading_deg"], (0.0, 360.0)))
     key = raw["key"]
     if not key or any(ch.isspace() for ch in key):
         raise ScenarioFileError(f"{path}: field 'key' must be a non-empty name without spaces, got {key!r}")
@@ -340,7 +347,9 @@ def from_file(path) -> Scenario:
                     t_trim0_K=c_to_k(float(val["initial.t_trim_C"])).item(), co2_0_ppm=float(val["initial.co2_ppm"]),
                     n_occ=int(val["cabin.n_occ"]), t_set_K=c_to_k(float(val["cabin.t_set_C"])).item(),
                     met=float(val["cabin.met"]), clo=float(val["cabin.clo"]),
-                    rh_pct=float(val.get("cabin.rh_pct", 40.0)), noise=noise)
+                    rh_pct=float(val.get("cabin.rh_pct", 40.0)), noise=noise,
+                    heading_deg=heading,
+                    t_env0_K=c_to_k(float(val["initial.t_env_C"])).item() if "initial.t_env_C" in val else None)
 
 
 SCENARIOS: dict[str, Scenario] = {k: from_file(SCENARIO_DIR / f"{k}.toml") for k in PAPER_KEYS}

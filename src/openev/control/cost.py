@@ -78,7 +78,7 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarra
     # unclipped: beyond the +-3 ends of the scale it keeps growing, so a hot-soaked cabin
     # still shows the planner which way is better
     xc, uc = x[:, PMV_STRIDE - 1::PMV_STRIDE], us[:, PMV_STRIDE - 1::PMV_STRIDE]
-    t_rad, v = comfort.cabin_comfort_inputs(xc[..., 3], xc[..., 4], uc[..., 1], p.comfort)
+    t_rad, v = comfort.cabin_comfort_inputs(xc[..., 4], xc[..., 6], uc[..., 1], p.comfort)
     pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, s.rh_pct, s.met, s.clo)[0]
     j_pmv = PMV_STRIDE * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
     j += w.co2 * air.rebreathed_fraction(x[..., 5], p.air)

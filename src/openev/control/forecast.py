@@ -39,7 +39,8 @@ class Forecaster:
         self.err_s = self.sun_rel * rng.standard_normal()
 
     def forecast(self, k0: int) -> np.ndarray:
-        """Disturbances ``[horizon, 4]`` of the control steps starting at second ``k0``."""
+        """Disturbances ``[horizon, 8]`` of the control steps starting at second ``k0`` (the sky follows the
+        ambient's error, the solar sums the irradiance's)."""
         if self.blocks is None:
             raise RuntimeError("call reset(scenario, seed, disturbances) first")
         j0 = int(k0 // CONTROL_DT_S)
@@ -47,7 +48,7 @@ class Forecaster:
         f = self.blocks[idx].copy()
         lead = np.arange(self.horizon) * CONTROL_DT_S / S_PER_H
         f[1:, 0] *= 1.0 + self.err_p[j0 + 1:j0 + self.horizon] * np.sqrt(lead[1:] / lead[-1])
-        f[:, 1] += self.err_t * np.sqrt(lead)
-        f[:, 2] = np.maximum(f[:, 2] * (1.0 + self.err_s * np.sqrt(lead / lead[-1])), 0.0)
+        f[:, [1, 4]] += (self.err_t * np.sqrt(lead))[:, None]
+        f[:, [2, 5, 6]] = np.maximum(f[:, [2, 5, 6]] * (1.0 + self.err_s * np.sqrt(lead / lead[-1]))[:, None], 0.0)
         f[0] = self.blocks[j0]  # the current step's disturbances are measured
         return f

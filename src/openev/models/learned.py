@@ -12,14 +12,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..vocabulary import CONTROL_DT_S, N_X
+from ..vocabulary import CONTROL_DT_S, N_X, TEMPS
 from .base import broadcast
 from .mlp import MLP, Scaler
 from .physical import Nominal
 
+NT = len(TEMPS)  # the temperatures the residual corrects
+I_SURF, I_AIR = TEMPS.index(2), TEMPS.index(3)  # where the pack surface and the cabin air sit among them
+
 
 def features(x, u, d) -> np.ndarray:
-    """Network input ``[x, u, d]`` (15 columns)."""
+    """Network input ``[x, u, d]`` (20 columns)."""
     return np.concatenate([x, u, d], axis=1)
 
 
@@ -40,17 +43,18 @@ class BlackBox:
 
 
 class SciML:
-    """A physics prior plus a learned correction of the four temperatures.
+    """A physics prior plus a learned correction of the five temperatures.
 
     The prior is :class:`Nominal` with an effective COP affine in ambient per mode (the
     form the refrigerant cycle gives: the COP falls as the lift grows), its four
     coefficients fitted to the training data first (:func:`openev.models.training.fit_cop`).
 
-    The network ``NN(x, u, d)`` has six outputs: an additive residual ``r`` on the four
-    temperatures and two effective-COP factors ``g_cab, g_bat`` that rescale the nominal
-    HVAC heat (:meth:`~openev.models.physical.PhysicsModel.closure_directions` ``e``)::
+    The network ``NN(x, u, d)`` has seven outputs: an additive residual ``r`` on the five
+    temperatures (:data:`openev.vocabulary.TEMPS`) and two effective-COP factors ``g_cab, g_bat``
+    that rescale the nominal HVAC heat
+    (:meth:`~openev.models.physical.PhysicsModel.closure_directions` ``e``)::
 
-        T' = nominal(x, u, d)_T + sigma * (r + [0, g_bat e_surf, g_cab e_air, 0] / sigma)
+        T' = nominal(x, u, d)_T + sigma * (r + [0, g_bat e_surf, g_cab e_air, 0, 0] / sigma)
 
     (``sigma``: the residual's training scale).  The factors carry the closure the nominal
     model gets wrong (COP falling with ambient, approach-temperature roll-off) in the form
@@ -106,9 +110,9 @@ class SciML:
         for k in range(u_seq.shape[1]):
             out, (q_cab, q_bat) = nom._advance(x, {name: v[k] for name, v in pre.items()})
             y = self._forward_rest(x @ self._w0[:n] + a_ud[k], None if s_ud is None else x @ self._ws[:n] + s_ud[k])
-            out[:, 1:5] += y[:, :4] * sig + mu
-            out[:, 2] += y[:, 5] * q_bat * self._k_surf
-            out[:, 3] += y[:, 4] * q_cab * self._k_air
+            out[:, TEMPS] += y[:, :NT] * sig + mu
+            out[:, 2] += y[:, NT + 1] * q_bat * self._k_surf
+            out[:, 3] += y[:, NT] * q_cab * self._k_air
             if bias is not None:
                 out += bias
             xs[:, k + 1] = x = out
@@ -116,10 +120,10 @@ class SciML:
 
     @staticmethod
     def combine(y: np.ndarray, e_scaled: np.ndarray) -> np.ndarray:
-        """Standardised residual from the network outputs ``y[N, 6]`` and directions ``e / sigma``."""
-        res = y[:, :4].copy()
-        res[:, 1] += y[:, 5] * e_scaled[:, 1]
-        res[:, 2] += y[:, 4] * e_scaled[:, 2]
+        """Standardised residual from the network outputs ``y[N, NT + 2]`` and directions ``e / sigma``."""
+        res = y[:, :NT].copy()
+        res[:, I_SURF] += y[:, NT + 1] * e_scaled[:, I_SURF]
+        res[:, I_AIR] += y[:, NT] * e_scaled[:, I_AIR]
         return res
 
     def predict(self, x, u, d) -> np.ndarray:
@@ -127,9 +131,9 @@ class SciML:
         out, (q_cab, q_bat) = self.nominal.predict_with_hvac(x, u, d)
         y = self._forward(np.concatenate([x, u, d], axis=1))
         sig = self._sig
-        out[:, 1:5] += y[:, :4] * sig + self.y_scaler.mean
-        out[:, 2] += y[:, 5] * q_bat * self._k_surf
-        out[:, 3] += y[:, 4] * q_cab * self._k_air
+        out[:, TEMPS] += y[:, :NT] * sig + self.y_scaler.mean
+        out[:, 2] += y[:, NT + 1] * q_bat * self._k_surf
+        out[:, 3] += y[:, NT] * q_cab * self._k_air
         return out
 
 

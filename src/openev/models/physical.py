@@ -1,6 +1,6 @@
 """The physics prediction models: the plant's balances, fused over one control step.
 
-:class:`PhysicsModel` advances the six states over one control step by calling the
+:class:`PhysicsModel` advances the seven states over one control step by calling the
 balances of :mod:`openev.physics` (the same functions as :mod:`openev.plant`), with every
 term that depends only on the held commands and disturbances computed once per step (or
 once for a whole horizon in :meth:`PhysicsModel.rollout`).  Two closures are hooks:
@@ -29,7 +29,7 @@ import numpy as np
 
 from ..params import PlantParams
 from ..physics import air, battery, cabin, heatpump
-from ..vocabulary import CONTROL_DT_S, DT_S, N_D, N_U, N_X, SUBSTEPS
+from ..vocabulary import CONTROL_DT_S, DT_S, N_D, N_U, N_X, SUBSTEPS, TEMPS
 from .base import broadcast
 
 NOMINAL_SUBSTEPS = 1  # Euler steps of the nominal model per control step
@@ -82,7 +82,7 @@ class PhysicsModel:
 
     # ------------------------------------------------------------------ one step
     def _hvac(self, u, d):
-        """Every term fixed by the held commands ``u[N, 5]`` and disturbances ``d[N, 4]``."""
+        """Every term fixed by the held commands ``u[N, 5]`` and disturbances ``d[N, 8]``."""
         p = self.params
         hp, cab = p.heat_pump, p.cabin
         cooling = heatpump.is_cooling(d[:, 1], hp)
@@ -97,11 +97,13 @@ class PhysicsModel:
 
     def _inputs(self, u, d):
         """:meth:`_hvac` plus the other state-independent terms of a step, for any leading shape
-        ``[..., 5]``, ``[..., 4]`` (a rollout computes them for its whole horizon at once)."""
+        ``[..., 5]``, ``[..., 8]`` (a rollout computes them for its whole horizon at once)."""
         cab = self.params.cabin
         lead = u.shape[:-1]
         h = self._hvac(u.reshape(-1, N_U), d.reshape(-1, N_D))
-        h["q_sol"] = cabin.solar_gain_W(d[..., 2].ravel(), cab)
+        h["q_tr"] = d[..., 5].ravel().copy()
+        h["q_abs"] = cabin.body_absorbed_W(d[..., 6].ravel(), self.params.body)
+        h["t_sky"], h["v_air"] = d[..., 4].ravel(), d[..., 7].ravel()
         h["q_occ"] = cabin.occupant_heat_W(d[..., 3].ravel(), cab)
         h["g_air"] = cabin.air_to_ambient_W_K(h["m_fresh"], cab)
         h["t_amb"], h["n_occ"] = d[..., 1].ravel(), d[..., 3].ravel()
@@ -116,7 +118,7 @@ class PhysicsModel:
         return h["sign"] * self.limit(h["q_cab"], q_cab_max), h["sign"] * self.limit(h["q_bat"], q_bat_max)
 
     def _advance(self, x, h):
-        """One control step from ``x[B, 6]`` with the step's :meth:`_inputs` ``h``.
+        """One control step from ``x[B, 7]`` with the step's :meth:`_inputs` ``h``.
 
         Returns the next state and the HVAC heats of the first substep (the directions of
         Sci-ML's effective-COP factors).
@@ -126,6 +128,7 @@ class PhysicsModel:
         t_amb = h["t_amb"]
         soc0 = x[:, 0]
         soc, t_core, t_surf, t_air, t_trim = (x[:, j].copy() for j in range(5))
+        t_env = x[:, 6].copy()
         dt = self.dt
         charge = np.zeros(len(x))  # the plant's sum of 1 s currents, from the substep currents
         for m in range(self.substeps):
@@ -140,20 +143,21 @@ class PhysicsModel:
             t_core_n = t_core + dt * battery.core_heat_W(pack["q_gen_W"], q_cs) / b.c_core_J_K
             t_surf = t_surf + dt * battery.surface_heat_W(q_cs, q_bat, h["p_pump"], t_surf, t_amb,
                                                           b.ha_W_K) / b.c_surf_J_K
-            t_air_n = t_air + dt * cabin.air_heat_W(t_air, t_trim, t_amb, q_cab, h["p_blow"], h["q_occ"], h["q_sol"],
-                                                    h["g_air"], cab.h_at_W_K, cab.beta_trim) / cab.c_air_J_K
-            t_trim = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, t_amb, h["q_sol"], cab.ua_trim_W_K, cab.h_at_W_K,
-                                                     cab.beta_trim) / cab.c_trim_J_K
-            t_core, t_air = t_core_n, t_air_n
+            t_air_n = t_air + dt * cabin.air_heat_W(t_air, t_trim, t_env, t_amb, q_cab, h["p_blow"], h["q_occ"],
+                                                    h["q_tr"], h["g_air"], cab) / cab.c_air_J_K
+            t_trim_n = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, h["q_tr"], cab) / cab.c_trim_J_K
+            q_ext = cabin.envelope_exterior_W(t_env, t_amb, h["t_sky"], h["v_air"], cab, p.body)
+            t_env = t_env + dt * cabin.envelope_heat_W(t_air, t_env, h["q_abs"], q_ext, cab) / cab.c_env_J_K
+            t_core, t_air, t_trim = t_core_n, t_air_n, t_trim_n
         out = np.empty_like(x)
         out[:, 0] = np.clip(soc0 + DT_S * battery.soc_rate(charge, b), 0.0, 1.0)
-        out[:, 1], out[:, 2], out[:, 3], out[:, 4] = t_core, t_surf, t_air, t_trim
+        out[:, 1], out[:, 2], out[:, 3], out[:, 4], out[:, 6] = t_core, t_surf, t_air, t_trim, t_env
         out[:, 5] = air.co2_after_euler_steps(x[:, 5], h["m_fresh"], h["n_occ"], SUBSTEPS, DT_S, cab, p.air)
         return out, q_first
 
     # ------------------------------------------------------------------ PredictionModel
     def predict(self, x, u, d) -> np.ndarray:
-        """State one control step ahead, ``[B, 6]``."""
+        """State one control step ahead, ``[B, 7]``."""
         x, u, d = broadcast(x, u, d)
         return self._advance(x, self._inputs(u, d))[0]
 
@@ -176,13 +180,13 @@ class PhysicsModel:
 
     def closure_directions(self, x, u, d) -> np.ndarray:
         """Temperature increments over one control step that the HVAC heat alone would cause,
-        ``[N, 4]`` on (t_core, t_surf, t_air, t_trim): the directions along which Sci-ML's
-        effective-COP factors act (zero on core and trim)."""
+        ``[N, len(TEMPS)]`` on the temperature states (:data:`openev.vocabulary.TEMPS`): the directions
+        along which Sci-ML's effective-COP factors act (non-zero on the pack surface and the cabin air)."""
         x, u, d = broadcast(x, u, d)
         q_cab, q_bat = self._delivered(self._hvac(u, d), d[:, 1], x[:, 3], x[:, 2])
-        e = np.zeros((len(x), 4))
-        e[:, 1] = CONTROL_DT_S * q_bat / self.params.battery.c_surf_J_K
-        e[:, 2] = CONTROL_DT_S * q_cab / self.params.cabin.c_air_J_K
+        e = np.zeros((len(x), len(TEMPS)))
+        e[:, TEMPS.index(2)] = CONTROL_DT_S * q_bat / self.params.battery.c_surf_J_K
+        e[:, TEMPS.index(3)] = CONTROL_DT_S * q_cab / self.params.cabin.c_air_J_K
         return e
 
 

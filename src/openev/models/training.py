@@ -58,7 +58,7 @@ DISTRIBUTIONS = {
 
 @dataclass
 class Dataset:
-    """``x[N, K+1, 6]``, ``u[N, K, 5]``, ``d[N, K, 4]`` of ``N`` trajectories of ``K`` control steps."""
+    """``x[N, K+1, 7]``, ``u[N, K, 5]``, ``d[N, K, 8]`` of ``N`` trajectories of ``K`` control steps."""
 
     x: np.ndarray
     u: np.ndarray
@@ -82,13 +82,21 @@ class Dataset:
         return x0, u, d, xt
 
 
-def _traction_blocks(cycle: str, params: PlantParams) -> np.ndarray:
-    """10 s means of the cycle's traction power (one lap, wrapped)."""
-    c = data.load_cycle(cycle)
-    p = roadload.trace_traction_power(c["speed_m_s"].to_numpy(), 0.0, params.vehicle)
+def _traction_blocks(cycle: str, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
+    """10 s means of the cycle's traction power and speed (one lap, wrapped)."""
+    v = data.load_cycle(cycle)["speed_m_s"].to_numpy()
+    p = roadload.trace_traction_power(v, 0.0, params.vehicle)
     k = int(CONTROL_DT_S)
     n = len(p) // k
-    return p[:n * k].reshape(n, k).mean(axis=1)
+    return p[:n * k].reshape(n, k).mean(axis=1), v[:n * k].reshape(n, k).mean(axis=1)
+
+
+# the exterior a trajectory sees: sky below ambient (overcast .. clear), the solar sums as multiples of the
+# global irradiance (the scenarios' headings and sun heights span these), wind over the vehicle's own speed
+SKY_DEPRESSION_K = (3.0, 30.0)
+GLAZ_PER_GHI_M2 = (0.2, 0.6)
+BODY_PER_GHI_M2 = (1.2, 3.5)
+WIND_M_S = (0.0, 6.0)
 
 
 def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParams | None = None) -> Dataset:
@@ -104,14 +112,21 @@ def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParam
     # disturbances: traction power of a cycle from a random offset; ambient with a slow drift
     d = np.empty((n, k, N_D))
     cyc = rng.integers(0, len(blocks), n)
+    speed = np.empty((n, k))
     for j in range(n):
-        b = blocks[cyc[j]]
-        d[j, :, 0] = np.take(b, rng.integers(0, len(b)) + np.arange(k), mode="wrap")
+        b, vb = blocks[cyc[j]]
+        idx = rng.integers(0, len(b)) + np.arange(k)
+        d[j, :, 0] = np.take(b, idx, mode="wrap")
+        speed[j] = np.take(vb, idx, mode="wrap")
     t_amb = c_to_k(rng.uniform(*cfg["t_amb_C"], n))
     d[:, :, 1] = t_amb[:, None] + rng.uniform(-1.0, 1.0, n)[:, None] * np.linspace(0.0, 1.0, k)[None]
     sun = rng.uniform(*cfg["sun"], n)
     d[:, :, 2] = np.maximum(sun[:, None] * (1.0 + 0.1 * np.sin(np.linspace(0, rng.uniform(1, 6), k))[None]), 0.0)
     d[:, :, 3] = rng.integers(1, 5, n)[:, None].astype(float)
+    d[:, :, 4] = d[:, :, 1] - rng.uniform(*SKY_DEPRESSION_K, n)[:, None]
+    d[:, :, 5] = rng.uniform(*GLAZ_PER_GHI_M2, n)[:, None] * d[:, :, 2]
+    d[:, :, 6] = rng.uniform(*BODY_PER_GHI_M2, n)[:, None] * d[:, :, 2]
+    d[:, :, 7] = np.hypot(speed, rng.uniform(*WIND_M_S, n)[:, None])
 
     # initial states
     x = np.empty((n, k + 1, N_X))
@@ -122,6 +137,7 @@ def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParam
     x[:, 0, 3] = t_amb + rng.uniform(-8.0, 25.0, n)
     x[:, 0, 4] = x[:, 0, 3] + rng.uniform(-3.0, 10.0, n)
     x[:, 0, 5] = rng.uniform(420.0, 2500.0, n)
+    x[:, 0, 6] = t_amb + rng.uniform(-5.0, 25.0, n)
 
     # commands: first half open loop (APRBS), second half closed loop (randomised P control)
     closed = np.arange(n) >= n // 2

@@ -37,12 +37,13 @@ def pmv_clipped(pmv):
     return np.clip(pmv, -PMV_SCALE, PMV_SCALE)
 
 
-def cabin_comfort_inputs(t_air_K, t_trim_K, u_blow, p: ComfortParams):
+def cabin_comfort_inputs(t_trim_K, t_env_K, u_blow, p: ComfortParams):
     """Mean radiant temperature [K] and air speed [m/s] at the occupant from the cabin state.
 
-    The radiant view is ``trim_view_factor`` on the trim node and the rest on glazing
-    taken at the air temperature; the air speed rises linearly with the blower command.
+    The occupant's radiant view is ``trim_view_factor`` on the interior (seats, dashboard,
+    panels) and the rest on the inner faces of the envelope (glazing, roof lining); the air
+    speed rises linearly with the blower command.
     """
-    t_rad = p.trim_view_factor * np.asarray(t_trim_K, float) + (1.0 - p.trim_view_factor) * np.asarray(t_air_K, float)
+    t_rad = p.trim_view_factor * np.asarray(t_trim_K, float) + (1.0 - p.trim_view_factor) * np.asarray(t_env_K, float)
     v = p.air_speed_min_m_s + p.air_speed_blow_m_s * np.asarray(u_blow, float)
     return t_rad, v
