@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from . import metrics, plant
+from .control.forecast import Forecaster
 from .params import PlantParams
 from .physics import battery, comfort
 from .scenarios import Scenario
@@ -34,6 +35,10 @@ def run_episode(scenario: Scenario, controller, seed: int, *, plant_model=None,
     ``params`` are the plant's (true) parameters; ``controller_params`` (default: the
     same) are what the controller is told in its observations -- a sensitivity run perturbs
     the plant and keeps the controller on the nominal set, or perturbs only the guards.
+
+    A controller that plans on a preview (one with a ``forecast_horizon``, e.g. ``CEMMPC``) gets the
+    benchmark's :class:`~openev.control.Forecaster` of that horizon when ``forecaster`` is None, the
+    same one the run engine gives it, so a run here equals the run engine's.
 
     Returns the 1 s frame (one row per instant, ``time_s`` from 0 to the scenario's end,
     states at the instant and the commands/flows of the step that starts there) and its KPIs.
@@ -61,8 +66,14 @@ def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, p
         if v is not None and len(v) != n:
             raise ValueError(f"{name} has {len(v)} entries for {n} episodes")
     pick = lambda v, i: None if v is None else v[i]  # noqa: E731
-    loops = [EpisodeLoop(scenario, controllers[i], seeds[i], pick(plant_models, i), pick(params, i), pick(forecasters, i),
-                   pick(controller_params, i)) for i in range(n)]
+
+    def forecaster_of(i):  # a planning controller without a forecaster gets the benchmark's
+        f = pick(forecasters, i)
+        horizon = getattr(controllers[i], "forecast_horizon", None)
+        return Forecaster(horizon=int(horizon)) if f is None and horizon is not None else f
+
+    loops = [EpisodeLoop(scenario, controllers[i], seeds[i], pick(plant_models, i), pick(params, i), forecaster_of(i),
+                         pick(controller_params, i)) for i in range(n)]
     if len({lp.n_steps for lp in loops}) != 1:
         raise ValueError("run_episodes: the members' disturbances differ in length; run them apart")
     cls = type(controllers[0])

@@ -11,6 +11,11 @@ name               unit   definition
                           susceptible occupant over the trip (relative ranking)
 ``aging_h``        h      integral of the Arrhenius aging severity, in equivalent hours
                           at 25 degC and zero current (relative SOH-stress proxy)
+``e_trac_kWh``     kWh    battery-side traction energy the drive cycle asks for (regeneration
+                          negative)
+``distance_km``    km     distance driven
+``wh_per_km``      Wh/km  energy out of the pack per km: traction (less what the pack cannot
+                          deliver, plus regeneration it refuses), 12 V loads and HVAC
 ``violation_s``    s      time outside a hard limit of :class:`~openev.params.GuardParams`:
                           pack above its maximum (always) or below its minimum, CO2 above
                           its maximum (always), cabin outside [min, max]; the low-pack and
@@ -32,7 +37,7 @@ from .physics import air, comfort
 from .units import J_PER_KWH, S_PER_H
 
 GAIN_METRICS = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct")
-ALL_METRICS = GAIN_METRICS + ("aging_h", "violation_s")
+ALL_METRICS = GAIN_METRICS + ("aging_h", "violation_s", "e_trac_kWh", "distance_km", "wh_per_km")
 LABELS = {"energy_kWh": "Energy", "comfort_rmse": "Comfort RMSE", "co2_max_ppm": "CO$_2$ max",
           "grad_mean_K": "Battery gradient", "health_pct": "Health proxy", "aging_h": "Aging proxy"}
 
@@ -45,6 +50,24 @@ def _dt(frame: pd.DataFrame) -> np.ndarray:
 def energy_kWh(frame: pd.DataFrame) -> float:
     """HVAC electrical energy of the trip [kWh]: compressor (+ PTC), blower and pump."""
     return float(np.sum(frame["p_hvac_W"].to_numpy() * _dt(frame)) / J_PER_KWH)
+
+
+def e_trac_kWh(frame: pd.DataFrame) -> float:
+    """Battery-side traction energy of the trip [kWh] (regeneration counts negative)."""
+    return float(np.sum(frame["p_trac_W"].to_numpy() * _dt(frame)) / J_PER_KWH)
+
+
+def distance_km(frame: pd.DataFrame) -> float:
+    """Distance driven [km] (the speed samples times their intervals)."""
+    return float(np.sum(frame["speed_m_s"].to_numpy() * _dt(frame)) / 1e3)
+
+
+def wh_per_km(frame: pd.DataFrame, p: PlantParams) -> float:
+    """Energy out of the pack per km [Wh/km]: traction as delivered, the 12 V loads and the HVAC."""
+    p_load = (frame["p_trac_W"].to_numpy() + p.vehicle.p_aux_W + frame["p_hvac_W"].to_numpy()
+              - frame["p_unmet_W"].to_numpy() + frame["p_brake_W"].to_numpy())
+    d = distance_km(frame)
+    return float(np.sum(p_load * _dt(frame)) / S_PER_H / d) if d > 0 else float("nan")
 
 
 def comfort_rmse(frame: pd.DataFrame) -> float:
@@ -94,7 +117,8 @@ def compute(frame: pd.DataFrame, p: PlantParams) -> dict[str, float]:
     return {"energy_kWh": energy_kWh(frame), "comfort_rmse": comfort_rmse(frame),
             "co2_max_ppm": co2_max_ppm(frame), "grad_mean_K": grad_mean_K(frame),
             "health_pct": health_pct(frame, p), "aging_h": aging_h(frame),
-            "violation_s": violation_s(frame, p)}
+            "violation_s": violation_s(frame, p), "e_trac_kWh": e_trac_kWh(frame),
+            "distance_km": distance_km(frame), "wh_per_km": wh_per_km(frame, p)}
 
 
 def gain_pct(baseline: float, candidate: float) -> float:

@@ -90,7 +90,8 @@ def test_mpc_is_deterministic_admissible_and_prefers_cooling_a_hot_cabin():
         mpc = control.CEMMPC(model, cfg)
         mpc.reset(sc, 7)
         o = obs(t_cab=c_to_k(40.0).item(), t_amb=c_to_k(35.0).item(), time_s=0.0, key="A")
-        out.append(np.array([mpc.act(o, None) for _ in range(3)]))
+        persistence = np.repeat(o.d[None], cfg.horizon, axis=0)
+        out.append(np.array([mpc.act(o, persistence) for _ in range(3)]))
     np.testing.assert_array_equal(out[0], out[1])
     assert ((out[0] >= 0) & (out[0] <= 1)).all()
     assert out[0][:, 0].mean() > 0.5  # a 40 degC cabin: the compressor runs

@@ -1,6 +1,7 @@
 """Faults and bad input, one test per probe: the FMU, the run cache, ``openev evaluate``,
 interrupted sweeps, and the smaller checks of the plant, shield, MPC, environment and data."""
 
+import dataclasses
 import gc
 import json
 import os
@@ -295,9 +296,9 @@ def test_a_batch_is_a_few_minutes_of_simulation_at_most():
 
 
 # --------------------------------------------------------------------------- the smaller probes
-X0 = np.array([[0.8, 300.0, 300.0, 300.0, 300.0, 600.0]])
+X0 = np.array([[0.8, 300.0, 300.0, 300.0, 300.0, 600.0, 300.0]])
 U0 = np.full((1, 5), 0.5)
-D0 = np.array([[1e4, 300.0, 500.0, 2.0]])
+D0 = np.array([[1e4, 300.0, 500.0, 2.0, 285.0, 200.0, 1000.0, 10.0]])
 
 
 @pytest.mark.parametrize("col,value,name", [(3, 4310.0, "t_air_K"), (5, -100.0, "co2_ppm")])
@@ -334,8 +335,22 @@ class _Diverging(models.Nominal):
 def test_an_mpc_whose_model_diverges_stops_with_a_clear_error():
     mpc = control.CEMMPC(_Diverging(P))
     mpc.reset(scenarios.get("A"), 0)
+    o = _obs()
     with pytest.raises(FloatingPointError, match="'diverging' diverged"):
+        mpc.act(o, np.repeat(o.d[None], mpc.forecast_horizon, axis=0))
+
+
+def test_an_mpc_without_a_forecast_is_an_error_and_an_episode_gives_it_the_benchmarks():
+    mpc = control.CEMMPC(models.Nominal(P), control.MPCConfig(horizon=5, samples=32, iterations=1, first_iterations=1))
+    mpc.reset(scenarios.get("A"), 0)
+    with pytest.raises(ValueError, match="needs a forecast"):
         mpc.act(_obs(), None)
+    sc = dataclasses.replace(scenarios.get("A"), cycles=("sc03",))
+    cfg = control.MPCConfig(horizon=5, samples=32, iterations=1, first_iterations=1)
+    _, implicit = episode.run_episode(sc, control.CEMMPC(models.Nominal(P), cfg), 0)
+    _, explicit = episode.run_episode(sc, control.CEMMPC(models.Nominal(P), cfg), 0,
+                                      forecaster=control.Forecaster(horizon=cfg.horizon))
+    assert implicit == explicit
 
 
 def test_the_environment_gives_kpis_only_at_the_end():

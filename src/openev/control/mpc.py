@@ -144,14 +144,21 @@ class CEMMPC:
             err[TEMPS] = obs.x[TEMPS] - self._x_pred[TEMPS]
             self.offset = (1.0 - g) * self.offset + g * err
 
+    @property
+    def forecast_horizon(self) -> int:
+        """Control steps of disturbance preview it plans on (an episode gives it a Forecaster of this horizon)."""
+        return self.cfg.horizon
+
     def act(self, obs: Observation, forecast) -> np.ndarray:
         return self.act_batch([self], [obs], [forecast])[0]
 
     def _warm_start(self, obs: Observation, forecast) -> np.ndarray:
-        """Shift the previous mean and best plan by one step; returns the horizon's forecast ``[H, 4]``."""
+        """Shift the previous mean and best plan by one step; returns the horizon's forecast ``[H, 8]``."""
         h = self.cfg.horizon
         if forecast is None:
-            forecast = np.repeat(obs.d[None], h, axis=0)
+            raise ValueError("CEMMPC needs a forecast of the disturbances, got None: run it through "
+                             "episode.run_episode (which gives a planning controller the benchmark's Forecaster) or "
+                             "pass an explicit one, e.g. persistence np.repeat(obs.d[None], horizon, axis=0)")
         d = np.asarray(forecast, dtype=float)[:h]
         if len(d) < h:
             d = np.concatenate([d, np.repeat(d[-1:], h - len(d), axis=0)])
