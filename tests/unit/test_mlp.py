@@ -55,9 +55,11 @@ def test_structured_sciml_loss_gradients_match_finite_differences():
     from openev.models.training import sciml_head
 
     rng = np.random.default_rng(4)
-    net = MLP((5, 6, 6), seed=2, skip=True)
+    from openev.models.learned import NT
+
+    net = MLP((5, 6, NT + 2), seed=2, skip=True)
     net.skip_w += 0.1 * rng.standard_normal(net.skip_w.shape)
-    z, t, e = rng.standard_normal((9, 5)), rng.standard_normal((9, 4)), rng.standard_normal((9, 4))
+    z, t, e = rng.standard_normal((9, 5)), rng.standard_normal((9, NT)), rng.standard_normal((9, NT))
     head, rows = sciml_head(t, e, 0.2), np.arange(9)
     _, grads = net.head_loss_and_grads(z, head, rows)
     h = 1e-6

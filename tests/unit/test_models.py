@@ -9,9 +9,11 @@ from openev.params import PlantParams
 from openev.physics import heatpump
 
 P = PlantParams()
-X = np.array([[0.8, 305.0, 303.0, 318.0, 325.0, 900.0], [0.5, 290.0, 290.0, 268.0, 268.0, 700.0]])
+X = np.array([[0.8, 305.0, 303.0, 318.0, 325.0, 900.0, 330.0], [0.5, 290.0, 290.0, 268.0, 268.0, 700.0, 266.0]])
 U = np.array([[0.9, 0.8, 0.7, 0.3, 0.4], [0.6, 0.5, 0.2, 0.5, 0.2]])
-D = np.array([[15e3, 308.15, 800.0, 2.0], [5e3, 263.15, 100.0, 1.0]])
+D = np.array([[15e3, 308.15, 800.0, 2.0, 290.0, 300.0, 1800.0, 12.0],
+              [5e3, 263.15, 100.0, 1.0, 240.0, 40.0, 250.0, 8.0]])
+TEMPS = vocabulary.TEMPS
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +53,7 @@ def test_fused_nominal_is_the_plant_with_nominal_closures(monkeypatch):
     np.testing.assert_allclose(coarse[:, 0], x[:, 0], rtol=1e-6)
     two = models.Nominal(P, substeps=2).predict(X, U, D)
     assert np.abs(two[:, 0] - x[:, 0]).max() < np.abs(coarse[:, 0] - x[:, 0]).max()
-    assert np.abs(coarse[:, 1:5] - x[:, 1:5]).max() < 0.15  # Euler at 10 s, the residual absorbs it
+    assert np.abs(coarse[:, TEMPS] - x[:, TEMPS]).max() < 0.15  # Euler at 10 s, the residual absorbs it
 
 
 def test_nominal_closures_differ_from_the_plant_only_in_the_hvac():
@@ -74,11 +76,12 @@ def test_charge_weights_count_every_plant_step_and_are_exact_for_linear_currents
 def _sciml(ds, seed=0):
     x, u, d, xn = ds.pairs()
     nom = models.Nominal(P, cop_coeffs=(2.5, -0.05, 2.8, 0.02))
-    net = MLP((15, 8, 6), seed=seed, skip=True)
+    nt = len(TEMPS)
+    net = MLP((20, 8, nt + 2), seed=seed, skip=True)
     for w in net.weights:
         w += 0.5  # a non-trivial (untrained) correction
     z = models.features(x, u, d)
-    return models.SciML(nom, net, Scaler.fit(z), Scaler(np.zeros(4), np.ones(4))), nom
+    return models.SciML(nom, net, Scaler.fit(z), Scaler(np.zeros(nt), np.ones(nt))), nom
 
 
 def test_sciml_leaves_soc_and_co2_to_the_nominal_balances(small):
@@ -88,7 +91,7 @@ def test_sciml_leaves_soc_and_co2_to_the_nominal_balances(small):
     for k in range(20):  # every step: SOC and CO2 are the nominal law applied to the model's own state
         law = nom.predict(xs[:, k], u[:, k], d[:, k])
         np.testing.assert_array_equal(xs[:, k + 1, [0, 5]], law[:, [0, 5]])
-    assert np.abs(xs[:, 1:, 1:5] - rollout_nominal(nom, x0, u, d)[:, 1:, 1:5]).max() > 1e-3
+    assert np.abs(xs[:, 1:][..., TEMPS] - rollout_nominal(nom, x0, u, d)[:, 1:][..., TEMPS]).max() > 1e-3
     pen = checks.physics_penalties(xs, u, d, P)
     assert pen == {"co2_below_ambient": 0.0, "soc_wrong_sign": 0.0}
 
@@ -108,10 +111,12 @@ def test_physics_penalties_catch_violations():
 
 def test_koopman_recovers_a_linear_system_exactly():
     rng = np.random.default_rng(0)
-    x = np.column_stack([rng.uniform(0.3, 0.9, 400), rng.uniform(280, 320, (400, 4)), rng.uniform(500, 2000, 400)])
-    u, d = rng.uniform(0, 1, (400, 5)), rng.uniform(0, 1, (400, 4)) * [1e4, 30, 800, 4] + [0, 270, 0, 0]
-    A = np.eye(6) * 0.95
-    xn = x @ A.T + 0.01 * u @ rng.standard_normal((5, 6)) + 0.001 * d @ rng.standard_normal((4, 6))
+    x = np.column_stack([rng.uniform(0.3, 0.9, 400), rng.uniform(280, 320, (400, 4)), rng.uniform(500, 2000, 400),
+                         rng.uniform(280, 330, 400)])
+    u = rng.uniform(0, 1, (400, 5))
+    d = rng.uniform(0, 1, (400, 8)) * [1e4, 30, 800, 4, 40, 400, 2000, 30] + [0, 270, 0, 0, 240, 0, 0, 0]
+    A = np.eye(7) * 0.95
+    xn = x @ A.T + 0.01 * u @ rng.standard_normal((5, 7)) + 0.001 * d @ rng.standard_normal((8, 7))
     dct = models.Dictionary("poly", 2, Scaler.fit(x))
     m = models.Koopman.fit(dct, Scaler.fit(d), False, x, u, d, xn, ridge=1e-12)
     np.testing.assert_allclose(m.predict(x[:50], u[:50], d[:50]), xn[:50], rtol=1e-7)
@@ -122,7 +127,7 @@ def test_koopman_recovers_a_linear_system_exactly():
 def test_models_round_trip_through_their_files(small, tmp_path):
     x, u, d, xn = small.pairs()
     z = models.features(x, u, d)
-    learned = [models.BlackBox(MLP((15, 8, 6), seed=2, skip=True), Scaler.fit(z), Scaler.fit(xn - x)),
+    learned = [models.BlackBox(MLP((20, 8, 7), seed=2, skip=True), Scaler.fit(z), Scaler.fit(xn - x)),
               _sciml(small)[0],
               models.Koopman.fit(models.Dictionary("rbf", 5, Scaler.fit(x), Scaler.fit(x)(x[:5])),
                                      Scaler.fit(d), True, x, u, d, xn)]

@@ -14,8 +14,8 @@ def test_defaults_are_within_bounds_and_documented():
 
 
 def test_out_of_bounds_value_names_the_field():
-    with pytest.raises(params.ParameterError, match=r"CabinParams\.ua_W_K = 1000"):
-        params.CabinParams(ua_W_K=1000.0)
+    with pytest.raises(params.ParameterError, match=r"CabinParams\.h_ae_W_K = 1000"):
+        params.CabinParams(h_ae_W_K=1000.0)
 
 
 def test_replace_revalidates():
@@ -36,8 +36,8 @@ def test_sets_are_frozen():
 
 def test_perturb_scales_one_field():
     p = params.PlantParams()
-    q = params.perturb(p, "cabin.ua_W_K", 1.2)
-    assert params.get(q, "cabin.ua_W_K") == pytest.approx(1.2 * params.get(p, "cabin.ua_W_K"))
+    q = params.perturb(p, "cabin.h_ae_W_K", 1.2)
+    assert params.get(q, "cabin.h_ae_W_K") == pytest.approx(1.2 * params.get(p, "cabin.h_ae_W_K"))
     assert q.battery == p.battery
     with pytest.raises(KeyError, match="unknown parameter"):
         params.perturb(p, "cabin.nothing", 1.2)

@@ -3,25 +3,33 @@ import pytest
 
 from openev import plant
 from openev.params import PlantParams
+from openev.physics import body, exterior
 
 P = PlantParams()
-X = np.array([0.8, 305.0, 303.0, 318.0, 325.0, 900.0])
-D = np.array([15e3, 308.15, 800.0, 2.0])
+X = np.array([0.8, 305.0, 303.0, 318.0, 325.0, 900.0, 330.0])
+D = np.array([15e3, 308.15, 800.0, 2.0, 290.0, 300.0, 1800.0, 12.0])  # ..., t_sky, q_glaz, q_body, v_air
 
 
 def test_cabin_and_co2_derivative_by_hand_with_hvac_off():
     u = np.zeros(5)
     x1 = plant.step(X, u, D, P)[0]
-    c = P.cabin
+    c, bp = P.cabin, P.body
     m = c.m_inf_kg_s
-    q_sol = c.solar_aperture_m2 * 800.0
-    d_air = (2 * c.q_occ_W + (1 - c.beta_trim) * q_sol + (c.ua_W_K + m * c.cp_air_J_kgK) * (308.15 - 318.0)
-             + c.h_at_W_K * (325.0 - 318.0)) / c.c_air_J_K
-    d_trim = (c.beta_trim * q_sol + c.h_at_W_K * (318.0 - 325.0) + c.ua_trim_W_K * (308.15 - 325.0)) / c.c_trim_J_K
+    q_tr, q_abs = 300.0, bp.alpha_body * 1800.0
+    d_air = (2 * c.q_occ_W + (1 - c.beta_trim) * q_tr + m * c.cp_air_J_kgK * (308.15 - 318.0)
+             + c.h_at_W_K * (325.0 - 318.0) + c.h_ae_W_K * (330.0 - 318.0)) / c.c_air_J_K
+    d_trim = (c.beta_trim * q_tr + c.h_at_W_K * (318.0 - 325.0)) / c.c_trim_J_K
+    a = body.exterior_areas(bp)
+    h_out = bp.h_natural_W_m2K43 * abs(330.0 - 308.15) ** (1 / 3) + c.h_forced_W_m2K_per_m_s * 12.0
+    lw = bp.emissivity * exterior.SIGMA_W_M2K4 * (a["a_sky_m2"] * (290.0**4 - 330.0**4)
+                                                   + a["a_gnd_m2"] * (308.15**4 - 330.0**4))
+    d_env = (q_abs + c.h_ae_W_K * (318.0 - 330.0) + a["a_ext_m2"] * h_out * (308.15 - 330.0) + lw) / c.c_env_J_K
     d_co2 = (2 * P.air.co2_gen_m3_s * 1e6 - m / c.rho_air_kg_m3 * (900.0 - P.air.co2_amb_ppm)) / c.volume_m3
     assert x1[3] - X[3] == pytest.approx(d_air)
     assert x1[4] - X[4] == pytest.approx(d_trim)
     assert x1[5] - X[5] == pytest.approx(d_co2)
+    assert x1[6] - X[6] == pytest.approx(d_env)
+    assert lw < 0 and d_env < 0  # a hot shell under a cold sky loses heat
 
 
 def test_battery_derivative_by_hand():
@@ -49,8 +57,8 @@ def test_capacity_split_moves_cooling_between_cabin_and_battery():
 
 
 def test_heating_mode_below_switch():
-    d = np.array([5e3, 263.15, 0.0, 1.0])
-    x = np.array([0.8, 263.15, 263.15, 263.15, 263.15, 420.0])
+    d = np.array([5e3, 263.15, 0.0, 1.0, 250.0, 0.0, 0.0, 10.0])
+    x = np.array([0.8, 263.15, 263.15, 263.15, 263.15, 420.0, 263.15])
     _, f = plant.step(x, np.array([1.0, 1.0, 1.0, 0.0, 0.3]), d, P, with_flows=True)
     assert f["cooling"][0] == 0.0 and f["q_cab_hvac_W"][0] > 0 and f["q_batt_hvac_W"][0] > 0
     assert f["p_comp_W"][0] == P.heat_pump.p_heat_max_W
@@ -58,9 +66,9 @@ def test_heating_mode_below_switch():
 
 def test_batch_equals_rows():
     rng = np.random.default_rng(1)
-    xs = X + rng.normal(0, [0.05, 3, 3, 5, 5, 200], (64, 6))
+    xs = X + rng.normal(0, [0.05, 3, 3, 5, 5, 200, 5], (64, 7))
     us = rng.uniform(0, 1, (64, 5))
-    ds = D + rng.normal(0, [5e3, 5, 100, 0], (64, 4))
+    ds = np.abs(D + rng.normal(0, [5e3, 5, 100, 0, 5, 50, 200, 3], (64, 8)))
     batch = plant.step(xs, us, ds, P)
     rows = np.vstack([plant.step(xs[i], us[i], ds[i], P) for i in range(64)])
     np.testing.assert_array_equal(batch, rows)
@@ -77,29 +85,32 @@ def test_bad_commands_raise(bad_u, match):
 
 def test_bad_states_and_shapes_raise():
     with pytest.raises(ValueError, match="t_air_K.*NaN"):
-        plant.step(np.where(np.arange(6) == 3, np.nan, X), np.zeros(5), D, P)
+        plant.step(np.where(np.arange(7) == 3, np.nan, X), np.zeros(5), D, P)
     with pytest.raises(ValueError, match="shape"):
-        plant.step(X[:5], np.zeros(5), D, P)
+        plant.step(X[:6], np.zeros(5), D, P)
     with pytest.raises(ValueError, match="kelvin"):
-        plant.step(np.array([0.5, 25.0, 25.0, 25.0, 25.0, 420.0]), np.zeros(5), D, P)
+        plant.step(np.array([0.5, 25.0, 25.0, 25.0, 25.0, 420.0, 25.0]), np.zeros(5), D, P)
+    with pytest.raises(ValueError, match="kelvin"):  # a sky temperature in Celsius
+        plant.step(X, np.zeros(5), np.where(np.arange(8) == 4, -10.0, D), P)
+    with pytest.raises(ValueError, match="non-negative"):
+        plant.step(X, np.zeros(5), np.where(np.arange(8) == 6, -1.0, D), P)
 
 
 def test_parked_hot_soak_reaches_its_steady_state():
-    # HVAC off, constant sun: the cabin settles where gains balance losses
-    x = np.array([[0.8, 308.15, 308.15, 308.15, 308.15, 420.0]])
-    d = np.array([[0.0, 308.15, 850.0, 0.0]])
-    for _ in range(3000):  # 60 000 s at 20 s steps (stable: the air node's time constant is ~150 s)
+    # HVAC off, constant sun and sky: the cabin settles where the envelope's exterior takes what the sun brings
+    x = np.array([[0.8, 308.15, 308.15, 308.15, 308.15, 420.0, 308.15]])
+    d = np.array([[0.0, 308.15, 850.0, 0.0, 295.0, 350.0, 2000.0, 2.0]])
+    for _ in range(4000):  # 80 000 s at 20 s steps (stable: the air node's time constant is ~150 s)
         x = plant.step(x, np.zeros((1, 5)), d, P, dt_s=20.0, check=False)
-    c = P.cabin
-    q = c.solar_aperture_m2 * 850.0
-    g_air = c.ua_W_K + c.m_inf_kg_s * c.cp_air_J_kgK
-    # steady excess temperatures over ambient: [air, trim] from the two nodal balances
-    a = np.array([[g_air + c.h_at_W_K, -c.h_at_W_K], [-c.h_at_W_K, c.h_at_W_K + c.ua_trim_W_K]])
-    dt_air, dt_trim = np.linalg.solve(a, [(1 - c.beta_trim) * q, c.beta_trim * q])
-    assert x[0, 3] - 308.15 == pytest.approx(dt_air, rel=1e-3)
-    assert x[0, 4] - 308.15 == pytest.approx(dt_trim, rel=1e-3)
-    # total gain leaves through the two envelope paths and the infiltration
-    assert g_air * dt_air + c.ua_trim_W_K * dt_trim == pytest.approx(q, rel=1e-9)
+    c, bp = P.cabin, P.body
+    g_inf = c.m_inf_kg_s * c.cp_air_J_kgK
+    t_air, t_trim, t_env = x[0, 3], x[0, 4], x[0, 6]
+    q_ext = float(np.asarray(plant.flows(x, np.zeros((1, 5)), d, P)["q_env_W"])[0])
+    # steady: every node's balance is zero, and all the sun leaves through the exterior and the leaks
+    assert c.beta_trim * 350.0 + c.h_at_W_K * (t_air - t_trim) == pytest.approx(0.0, abs=1e-6)
+    assert (bp.alpha_body * 2000.0 + c.h_ae_W_K * (t_air - t_env) + q_ext) == pytest.approx(0.0, abs=1e-6)
+    assert 350.0 + bp.alpha_body * 2000.0 + q_ext + g_inf * (308.15 - t_air) == pytest.approx(0.0, abs=1e-6)
+    assert t_env > 308.15 and t_trim > t_air > 308.15  # sun-heated shell and seats, air between
 
 
 def test_observe_capacity_weighted():

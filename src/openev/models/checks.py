@@ -10,7 +10,7 @@ from ..vocabulary import N_D, N_U, N_X
 
 
 def physics_penalties(model_xs: np.ndarray, u_seq, d_seq, params: PlantParams) -> dict[str, float]:
-    """Mean squared violations of the overview's physics terms along rollouts ``[B, H+1, 6]``.
+    """Mean squared violations of the overview's physics terms along rollouts ``[B, H+1, 7]``.
 
     ``co2_below_ambient``  relu(C_amb - CO2)^2 [ppm^2]
     ``soc_wrong_sign``     relu(sgn(I) dSOC)^2: SOC rising while the pack discharges (or
@@ -19,7 +19,7 @@ def physics_penalties(model_xs: np.ndarray, u_seq, d_seq, params: PlantParams) -
     """
     co2 = model_xs[:, 1:, 5]
     xs = model_xs[:, :-1].reshape(-1, N_X)
-    f = plant.flows(np.clip(xs, [0, 150, 150, 150, 150, 0], None), u_seq.reshape(-1, N_U),
+    f = plant.flows(np.clip(xs, [0, 150, 150, 150, 150, 0, 150], None), u_seq.reshape(-1, N_U),
                     d_seq.reshape(-1, N_D), params)
     dsoc = (model_xs[:, 1:, 0] - model_xs[:, :-1, 0]).reshape(-1)
     return {"co2_below_ambient": float(np.mean(np.maximum(params.air.co2_amb_ppm - co2, 0.0) ** 2)),

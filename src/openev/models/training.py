@@ -38,7 +38,7 @@ from .base import rollout
 from .checks import physics_penalties
 from .io import MODELS_DIR, save
 from .koopman import Dictionary, Koopman
-from .learned import BlackBox, SciML, features
+from .learned import I_AIR, I_SURF, NT, BlackBox, SciML, features
 from .mlp import MLP, Scaler, train
 from .physical import Nominal, Oracle
 
@@ -209,7 +209,7 @@ def fit_cop(x, u, d, xn, params: PlantParams | None = None, seed: int = SEED, n:
 
 
 def sciml_head(target: np.ndarray, e: np.ndarray, lam: float):
-    """Structured loss of the Sci-ML network outputs ``y = [r(4), g_cab, g_bat]``.
+    """Structured loss of the Sci-ML network outputs ``y = [r(NT), g_cab, g_bat]`` (``NT`` temperatures).
 
     ``loss = mean_rows ||pred - target||^2 + lam ||pred||^2`` with ``pred`` of
     :meth:`openev.models.learned.SciML.combine`; returns ``head(y, rows) -> (loss, dloss/dy)``.
@@ -221,9 +221,9 @@ def sciml_head(target: np.ndarray, e: np.ndarray, lam: float):
         loss = ((err ** 2).sum() + lam * (pred ** 2).sum()) / n
         g_pred = 2.0 * (err + lam * pred) / n
         g = np.zeros_like(y)
-        g[:, :4] = g_pred
-        g[:, 4] = g_pred[:, 2] * e[rows, 2]
-        g[:, 5] = g_pred[:, 1] * e[rows, 1]
+        g[:, :NT] = g_pred
+        g[:, NT] = g_pred[:, I_AIR] * e[rows, I_AIR]
+        g[:, NT + 1] = g_pred[:, I_SURF] * e[rows, I_SURF]
         return loss, g
 
     return head
