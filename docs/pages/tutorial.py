@@ -17,8 +17,6 @@
 # against the production-like rule-based controller on the same seeds.
 
 # %%
-import dataclasses
-
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -48,16 +46,43 @@ class ProportionalCooling:
 
 # %% [markdown]
 # ## A new site
-# A scenario is data: drive cycles, weather, initial state, occupants, set-point. Here the
-# paper's ventilation scenario C is moved to Tampa on 15 July, starting at 15:00 local time.
+# A scenario is data: a small TOML file (see "Scenario files"). Here the paper's ventilation
+# trip C moves to Tampa on 15 July, starting at 15:00 local standard time, facing west.
 
 # %%
-base = scenarios.get("C")
-tampa = dataclasses.replace(base, key="tutorial_tampa", label="Tampa, 15 Jul 15:00",
-                            weather=scenarios.TMYWeather("tampa", 7, 15, 15.0))
+import tempfile
+from pathlib import Path
+
+spec = Path(tempfile.mkdtemp()) / "tampa.toml"
+spec.write_text("""
+key = "tutorial_tampa"
+label = "Tampa, 15 Jul 15:00"
+cycles = ["udds", "udds"]
+heading_deg = 270.0
+
+[weather]
+site = "tampa"
+month = 7
+day = 15
+start_hour = 15.0
+
+[initial]
+soc = 0.8
+t_batt_C = 30.0
+t_air_C = 38.0
+t_trim_C = 42.0
+co2_ppm = 600.0
+
+[cabin]
+n_occ = 4
+t_set_C = 22.0
+met = 1.2
+clo = 0.5
+""")
+tampa = scenarios.get(str(spec))
 d = tampa.disturbances(0)
 print(f"{tampa.label}: {len(d) / 60:.0f} min, ambient {k_to_c(d.t_amb_K.min()):.1f}-{k_to_c(d.t_amb_K.max()):.1f} degC, "
-      f"peak irradiance {d.i_sol_W_m2.max():.0f} W/m2")
+      f"peak irradiance {d.i_sol_W_m2.max():.0f} W/m2, sky down to {k_to_c(d.t_sky_K.min()):.1f} degC")
 
 # %% [markdown]
 # ## Score it
