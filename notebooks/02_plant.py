@@ -46,7 +46,7 @@ report.save_table(
 table
 
 # %%
-fig, axes = plt.subplots(3, 6, figsize=(16, 7), sharex="col", sharey="row")
+fig, axes = plt.subplots(4, 6, figsize=(16, 9), sharex="col", sharey="row")
 for j, sc in enumerate(scenarios.SCENARIOS.values()):
     runs = [sc.disturbances(s) for s in SEEDS]
     t = runs[0].time_s / 60
@@ -66,10 +66,15 @@ for j, sc in enumerate(scenarios.SCENARIOS.values()):
     axes[1, j].plot(t, amb[0], color="C0", lw=0.8)
     axes[2, j].fill_between(t, sol.min(0), sol.max(0), color="C1", alpha=0.3, lw=0)
     axes[2, j].plot(t, sol[0], color="C1", lw=0.8)
-    axes[2, j].set_xlabel("time [min]")
+    # what the body sees beyond the dry-bulb: the sky's long-wave deficit and the sun the glazing transmits
+    axes[3, j].plot(t, runs[0].t_amb_K - runs[0].t_sky_K, color="C4", lw=0.8, label="$T_{amb}-T_{sky}$ [K]")
+    axes[3, j].plot(t, runs[0].q_glaz_W / 10, color="C1", lw=0.8, ls="--", label="$Q_{tr}$ [10 W]")
+    axes[3, j].set_xlabel("time [min]")
 axes[0, 0].set_ylabel("speed [km/h]")
 axes[1, 0].set_ylabel(r"$T_{amb}$ [$^\circ$C]")
 axes[2, 0].set_ylabel(r"$I_{sol}$ [W/m$^2$]")
+axes[3, 0].set_ylabel("exterior")
+axes[3, 0].legend(fontsize=7)
 fig.suptitle("Scenario disturbances (seed 0; band: 15 seeds)", y=1.0)
 fig.tight_layout()
 report.save_figure(fig, "fig01_scenarios")

@@ -10,7 +10,7 @@
 
 # %% [markdown]
 # # 05 — Anchoring to real BMS logs: 70 BMW i3 trips
-# The two-state battery (R0(T) and hA fitted, heat capacity from the plant) and the two-node
+# The two-state battery (R0(T) and hA fitted, heat capacity from the plant) and the three-node
 # cabin are scored on trips they were not fitted on: five trip-grouped folds (stratified by
 # season) and leave-one-season-out. Baselines: persistence and ambient relaxation.
 # Data: Steinstraeter et al., doi:10.21227/6jr9-5235 (CC BY 4.0), read in place.
@@ -57,7 +57,7 @@ spread = bmw.spread(B, full["theta"])
 full, spread
 
 # %% [markdown]
-# ## Cabin: held-out two-node cabin driven by the logged supply temperature or by the logged powers
+# ## Cabin: held-out three-node cabin driven by the logged supply temperature or by the logged powers
 
 # %%
 cab = pd.concat([bmw.cabin_holdout(B, grouped, hv).assign(protocol="trip-grouped 5-fold")
@@ -68,17 +68,17 @@ cab = pd.concat([bmw.cabin_holdout(B, grouped, hv).assign(protocol="trip-grouped
 
 def pooled_cab(df):
     w = df.windows.to_numpy()
-    return {c: float(np.sqrt((df[c] ** 2 * w).sum() / w.sum())) for c in ("rmse_two_node_K", "rmse_persistence_K")}
+    return {c: float(np.sqrt((df[c] ** 2 * w).sum() / w.sum())) for c in ("rmse_plant_K", "rmse_persistence_K")}
 
 
 cab_pool = {hv: pooled_cab(cab[(cab.hvac_input == hv) & cab.protocol.str.startswith("trip")]) for hv in ("supply", "power")}
-ctab = cab[["protocol", "split", "hvac_input", "n_test", "rmse_two_node_K", "rmse_persistence_K", "at_bound"]].copy()
+ctab = cab[["protocol", "split", "hvac_input", "n_test", "rmse_plant_K", "rmse_persistence_K", "at_bound"]].copy()
 for hv, p in cab_pool.items():
-    ctab.loc[len(ctab)] = ["trip-grouped 5-fold", "pooled", hv, len(B.trips), p["rmse_two_node_K"],
+    ctab.loc[len(ctab)] = ["trip-grouped 5-fold", "pooled", hv, len(B.trips), p["rmse_plant_K"],
                            p["rmse_persistence_K"], ""]
-report.save_table(ctab, "tab06b_bmw_cabin", formats={"rmse_two_node_K": ".2f", "rmse_persistence_K": ".2f"},
+report.save_table(ctab, "tab06b_bmw_cabin", formats={"rmse_plant_K": ".2f", "rmse_persistence_K": ".2f"},
                   tex_columns={"protocol": "Protocol", "split": "Held out", "hvac_input": "HVAC input",
-                               "n_test": "trips", "rmse_two_node_K": "two-node [K]",
+                               "n_test": "trips", "rmse_plant_K": "three-node [K]",
                                "rmse_persistence_K": "persistence [K]", "at_bound": "at bound"})
 ctab
 
@@ -127,7 +127,7 @@ cab_trip = cab_rmse.index[(len(cab_rmse) - 1) // 2]  # the median trip again
 j = B.trips.index(cab_trip)
 t = np.arange(B.mask[j].sum()) * bmw.DT_S / 60
 axes[3].plot(t, k_to_c(B.t_cab_K[j, B.mask[j]]), "k.", ms=2, label="measured (clipped at 39.8)")
-axes[3].plot(t, k_to_c(pred_c[j, B.mask[j]]), "C0", label="two-node, held out")
+axes[3].plot(t, k_to_c(pred_c[j, B.mask[j]]), "C0", label="three-node, held out")
 axes[3].plot(t, k_to_c(B.t_hx_K[j, : B.mask[j].sum()]), color="0.6", lw=0.8, label="evaporator")
 axes[3].set(title=f"cabin, {cab_trip}: the median trip (RMSE {cab_rmse[cab_trip]:.2f} K)", xlabel="time [min]",
             ylabel=r"$T_{cab}$ [$^\circ$C]")
@@ -157,7 +157,7 @@ report.write_values("bmw", {
     "BmwSpreadMeasuredPninetyfive": (spread["measured_p95_K"], ".1f"),
     "BmwSpreadModel": (spread["model_mean_K"], ".2f"),
     "BmwSpreadModelPninetyfive": (spread["model_p95_K"], ".1f"),
-    "BmwCabinRmse": (cab_pool["supply"]["rmse_two_node_K"], ".2f"),
-    "BmwCabinPowerRmse": (cab_pool["power"]["rmse_two_node_K"], ".2f"),
+    "BmwCabinRmse": (cab_pool["supply"]["rmse_plant_K"], ".2f"),
+    "BmwCabinPowerRmse": (cab_pool["power"]["rmse_plant_K"], ".2f"),
     "BmwCabinPersistenceRmse": (cab_pool["supply"]["rmse_persistence_K"], ".2f"),
 })

@@ -1,7 +1,9 @@
 /* OpenEV-ThermoSciML plant as an FMI 2.0 co-simulation slave.
  *
  * An independent implementation of the coupled plant at higher fidelity than the Python
- * plant: 8-node cabin (front/rear air, glazing, roof, doors, dashboard, seats, floor),
+ * plant: 8-node cabin (front/rear air, glazing, roof, doors, dashboard, seats, floor) whose
+ * outside-facing surfaces each exchange with the outdoors (convection h_n |dT|^(1/3) + h_v V,
+ * grey long-wave with sky and ground) and absorb their share of the sun on the body,
  * N_LAYERS-layer battery slab plus surface node, reversible heat pump whose capacity is
  * split between cabin and battery with approach-temperature saturation, Thevenin pack and
  * the cabin CO2 balance.  Classic fourth-order Runge-Kutta, n_substeps per communication
@@ -26,6 +28,7 @@
 #define IX_SURF (1 + N_LAYERS)
 #define IX_CAB (2 + N_LAYERS)
 #define IX_CO2 (2 + N_LAYERS + NC)
+#define IS_INTERIOR(k) ((k) == 5 || (k) == 6) /* dashboard, seats: no outside face */
 #define AIR_FRONT_SHARE P(REF_AIR_FRONT_SHARE) /* capacity (volume) share of the front air zone */
 /* Longest internal Runge-Kutta step [s]: the stiffest mode, conduction between the battery
  * layers (4 G / C ~ 0.66 1/s at N_LAYERS = 8), limits classic RK4 to h < 2.78 / 0.66 ~ 4 s;
@@ -139,7 +142,8 @@ static void derivatives(const Instance *inst, const double *x, double *dx) {
     const double g_int = P(REF_G_INT_W_K), ka_l = g_int / 3.0;
     double g_cs, g_c, g_out, g_link, c_layer, q_layer_i2;
     double c[NC], q[NC], g[NC][NC], g_amb[NC], zone[2];
-    const double *gf = &P(REF_G_FRONT_GLAZING_W_K); /* front/rear/out/solar, 4 per surface */
+    /* per surface, SURFACE_VARS contiguous: g_front, g_rear, a_ext, a_sky, a_gnd, solar, body_sun */
+    const double *gf = &P(REF_G_FRONT_GLAZING_W_K);
     int j, k;
     flows(inst, x, &f);
     /* charge */
@@ -165,8 +169,8 @@ static void derivatives(const Instance *inst, const double *x, double *dx) {
     memset(g, 0, sizeof g);
     for (k = 0; k < NC; k++) c[k] = (&P(REF_C_AIR_FRONT_J_K))[k];
     for (j = 0; j < NS; j++) {
-        g[0][2 + j] = g[2 + j][0] = gf[4 * j];
-        g[1][2 + j] = g[2 + j][1] = gf[4 * j + 1];
+        g[0][2 + j] = g[2 + j][0] = gf[SURFACE_VARS * j];
+        g[1][2 + j] = g[2 + j][1] = gf[SURFACE_VARS * j + 1];
     }
     {
         const double *area = &P(REF_AREA_GLAZING);
@@ -183,14 +187,23 @@ static void derivatives(const Instance *inst, const double *x, double *dx) {
     zone[1] = 1.0 - zone[0];
     g_amb[0] = zone[0] * f.m_fresh * cp + AIR_FRONT_SHARE * P(REF_UA_DIRECT_W_K);
     g_amb[1] = zone[1] * f.m_fresh * cp + (1.0 - AIR_FRONT_SHARE) * P(REF_UA_DIRECT_W_K);
-    for (j = 0; j < NS; j++) g_amb[2 + j] = gf[4 * j + 2];
+    for (j = 0; j < NS; j++) g_amb[2 + j] = 0.0; /* surfaces meet the outdoors through their exterior, below */
     {
-        const double q_sol = P(CABIN_SOLAR_APERTURE_M2) * P(I_SOL_W_M2);
+        const double q_sol = P(Q_GLAZ_W); /* the sun the glazing transmits */
+        const double q_abs = P(BODY_ALPHA_BODY) * P(Q_BODY_W); /* the sun the opaque body absorbs */
+        const double t_sky4 = pow(P(T_SKY_K), 4.0), t_amb4 = pow(t_amb, 4.0);
+        const double eps_sigma = P(BODY_EMISSIVITY) * SIGMA_W_M2K4;
         const double q_occ = P(N_OCC) * P(CABIN_Q_OCC_W);
         const double q_air = f.q_cab + f.p_blow;
         q[0] = zone[0] * q_air + P(REF_OCC_FRONT) * q_occ + AIR_FRONT_SHARE * P(REF_SOLAR_AIR) * q_sol;
         q[1] = zone[1] * q_air + (1.0 - P(REF_OCC_FRONT)) * q_occ + (1.0 - AIR_FRONT_SHARE) * P(REF_SOLAR_AIR) * q_sol;
-        for (j = 0; j < NS; j++) q[2 + j] = gf[4 * j + 3] * q_sol;
+        for (j = 0; j < NS; j++) {
+            const double *sv = gf + SURFACE_VARS * j, t = x[IX_CAB + 2 + j], t4 = t * t * t * t;
+            const double h_out = P(BODY_H_NATURAL_W_M2K43) * cbrt(fabs(t - t_amb))
+                                 + P(REF_H_FORCED_W_M2K_PER_M_S) * P(V_AIR_M_S);
+            q[2 + j] = sv[5] * q_sol + sv[6] * q_abs + sv[2] * h_out * (t_amb - t)
+                       + eps_sigma * (sv[3] * (t_sky4 - t4) + sv[4] * (t_amb4 - t4));
+        }
     }
     for (k = 0; k < NC; k++) {
         double net = q[k] + g_amb[k] * (t_amb - x[IX_CAB + k]);
@@ -221,7 +234,7 @@ static void rk4(const Instance *inst, double *x, double h) {
 /* outputs in the two-node vocabulary, plus the flows at the current instant */
 static void update_outputs(Instance *inst) {
     Flows f;
-    double t_core = 0.0, t_core_max = -1e300, t_trim = 0.0, c_trim = 0.0;
+    double t_core = 0.0, t_core_max = -1e300, t_trim = 0.0, c_trim = 0.0, t_env = 0.0, c_env = 0.0;
     int j;
     for (j = 0; j < N_LAYERS; j++) {
         t_core += inst->x[IX_LAYER + j] / N_LAYERS;
@@ -229,8 +242,13 @@ static void update_outputs(Instance *inst) {
     }
     for (j = 2; j < NC; j++) {
         double cj = (&P(REF_C_AIR_FRONT_J_K))[j];
-        t_trim += cj * inst->x[IX_CAB + j];
-        c_trim += cj;
+        if (IS_INTERIOR(j)) {
+            t_trim += cj * inst->x[IX_CAB + j];
+            c_trim += cj;
+        } else {
+            t_env += cj * inst->x[IX_CAB + j];
+            c_env += cj;
+        }
     }
     flows(inst, inst->x, &f);
     P(SOC) = inst->x[IX_SOC];
@@ -238,6 +256,7 @@ static void update_outputs(Instance *inst) {
     P(T_SURF_K) = inst->x[IX_SURF];
     P(T_AIR_K) = air_mean(inst, inst->x);
     P(T_TRIM_K) = t_trim / c_trim;
+    P(T_ENV_K) = t_env / c_env;
     P(CO2_PPM) = inst->x[IX_CO2];
     P(T_AIR_FRONT_K) = inst->x[IX_CAB];
     P(T_AIR_REAR_K) = inst->x[IX_CAB + 1];
@@ -262,7 +281,7 @@ static void init_state(Instance *inst) {
     for (j = 0; j < N_LAYERS; j++) inst->x[IX_LAYER + j] = P(X0_T_CORE_K);
     inst->x[IX_SURF] = P(X0_T_SURF_K);
     inst->x[IX_CAB] = inst->x[IX_CAB + 1] = P(X0_T_AIR_K);
-    for (j = 2; j < NC; j++) inst->x[IX_CAB + j] = P(X0_T_TRIM_K);
+    for (j = 2; j < NC; j++) inst->x[IX_CAB + j] = IS_INTERIOR(j) ? P(X0_T_TRIM_K) : P(X0_T_ENV_K);
     inst->x[IX_CO2] = P(X0_CO2_PPM);
     inst->initialised = 1;
     update_outputs(inst);

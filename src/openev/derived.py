@@ -47,7 +47,7 @@ class Derived:
 # what a reader sees in tables and figures instead of code identifiers (the CSVs keep the identifiers)
 PARAMETER_LABELS = {
     "cabin.c_air_J_K": "cabin air capacity $C_{air}$", "cabin.c_trim_J_K": "trim capacity $C_{trim}$",
-    "cabin.ua_W_K": "cabin envelope $UA$", "cabin.solar_aperture_m2": "solar aperture $A_{sol}$",
+    "cabin.h_forced_W_m2K_per_m_s": "outside forced convection $h_v$", "body.tau_glazing": r"glazing transmittance $\tau_g$",
     "heat_pump.cop_cool_ref": "cooling COP", "heat_pump.cop_heat_ref": "heating COP",
     "battery.r0_ref_ohm": "pack resistance $R_0$", "battery.ha_W_K": "pack-to-ambient $hA$",
     "battery.c_core_J_K": "core capacity $C_{core}$", "guards.co2_guard_ppm": "shield CO$_2$ threshold",

@@ -99,7 +99,7 @@ class EpisodeLoop:
         self.params = params = params or PlantParams()
         self.controller_params = controller_params or params
         self.plant_model = plant_model or plant.PythonPlant(params)
-        self.dist = scenario.disturbances(seed, params.vehicle)
+        self.dist = scenario.disturbances(seed, params.vehicle, params.body)
         self.d_all = self.dist[list(DISTURBANCES)].to_numpy()
         self.n_steps = n_steps = len(self.dist) - 1  # steps between the samples
         self.x = self.plant_model.reset(scenario.initial_state(seed))

@@ -3,7 +3,7 @@
 Every field carries, as :func:`dataclasses.field` metadata, its unit, its physical bounds
 and its source: a citation key in ``paper/refs.bib``, ``assumed`` with the reason, or
 ``reduced`` for the cabin parameters identified from the 8-node reference cabin
-(:func:`openev.validation.cabin_reference.identify_two_node`; a gate re-derives them).
+(:func:`openev.validation.cabin_reference.identify_plant_cabin`; a gate re-derives them).
 Constructing a set with a value outside its bounds raises :class:`ParameterError` naming
 the field.  Variants are made with :func:`dataclasses.replace` or :func:`perturb`.
 
@@ -180,15 +180,17 @@ class CabinParams(_Checked):
     volume_m3: float = P(2.6, "m3", 1.5, 6.0, "assumed", "cabin air volume of a compact four-seater")
     c_air_J_K: float = P(2.0e4, "J/K", 1.5e3, 1e5, "assumed",
                          "air node: 3 kg of air plus the fast surface layers coupled to it (marcos2014)")
-    c_trim_J_K: float = P(8.0e4, "J/K", 2e4, 5e5, "assumed",
-                          "interior surface layers (seats, dashboard, panels) active on trip time scales")
-    c_env_J_K: float = P(4.7e4, "J/K", 1e4, 3e5, "reduced",
-                         "outer envelope: steel shell, glazing and the felt behind them")
-    h_at_W_K: float = P(93.1, "W/K", 5.0, 400.0, "reduced", "air-to-interior convection, ~10 m^2 at 10 W/(m^2 K)")
-    h_ae_W_K: float = P(34.0, "W/K", 5.0, 400.0, "reduced", "air-to-envelope convection (inner faces of shell and glass)")
-    h_forced_W_m2K_per_m_s: float = P(1.71, "W/(m2.K)/(m/s)", 0.5, 6.0, "reduced",
+    c_trim_J_K: float = P(3.2e4, "J/K", 2e4, 5e5, "reduced",
+                          "interior surface layers (seats, dashboard) active on trip time scales: the reference's sum")
+    c_env_J_K: float = P(4.8e4, "J/K", 1e4, 3e5, "reduced",
+                         "outer envelope (glazing, roof, doors, floor): the reference's sum")
+    h_at_W_K: float = P(37.6, "W/K", 5.0, 400.0, "reduced", "air-to-interior convection")
+    h_ae_W_K: float = P(84.9, "W/K", 5.0, 400.0, "reduced", "air-to-envelope convection (inner faces of shell and glass)")
+    h_ie_W_K: float = P(19.5, "W/K", 0.0, 400.0, "reduced",
+                        "interior-to-envelope long-wave exchange (dashboard, seats to the inner faces of shell and glass)")
+    h_forced_W_m2K_per_m_s: float = P(3.89, "W/(m2.K)/(m/s)", 0.5, 6.0, "reduced",
                                       "forced part of the outside convection per m/s of air speed over the body")
-    beta_trim: float = P(0.842, "1", 0.0, 1.0, "reduced", "share of the transmitted sun absorbed by the interior")
+    beta_trim: float = P(1.0, "1", 0.0, 1.0, "reduced", "share of the transmitted sun absorbed by the interior")
     m_inf_kg_s: float = P(0.004, "kg/s", 0.0, 0.05, "assumed", "infiltration of outside air (~4 air changes/h)")
     cp_air_J_kgK: float = P(1006.0, "J/(kg.K)", 1000.0, 1010.0, "ashrae2021", "specific heat of air")
     rho_air_kg_m3: float = P(1.2, "kg/m3", 0.9, 1.4, "ashrae2021", "air density for the CO2 balance")
@@ -269,7 +271,7 @@ class ReferenceParams(_Checked):
     """Totals of the 8-node reference cabin and the layered reference battery (the FMU's too).
 
     The per-surface distributions of the cabin totals are node tables in
-    :mod:`openev.validation.cabin_reference`; the plant's two-node parameters are reduced
+    :mod:`openev.validation.cabin_reference`; the plant's three-node parameters are reduced
     from this reference (source ``reduced`` in :class:`CabinParams`), not the other way round.
     """
 
@@ -278,8 +280,9 @@ class ReferenceParams(_Checked):
                               "interior and shell surface layers active on trip time scales")
     cab_h_as_W_K: float = P(100.0, "W/K", 20.0, 400.0, "assumed", "air-to-surface convection, ~10 m2 at 10 W/(m2.K)")
     cab_ua_direct_W_K: float = P(12.0, "W/K", 2.0, 60.0, "assumed", "air to ambient not through a surface (seals, vents)")
-    cab_ua_shell_W_K: float = P(30.0, "W/K", 5.0, 150.0, "assumed",
-                                "shell surfaces to ambient (outside films, layers; marcos2014 scale)")
+    cab_h_forced_W_m2K_per_m_s: float = P(1.8, "W/(m2.K)/(m/s)", 0.5, 6.0, "mowitt",
+                                          "forced outside convection per m/s over the body: MoWiTT's windward "
+                                          "2.38 V^0.89 W/(m2 K) as a slope over 5-25 m/s")
     cab_solar_air: float = P(0.2, "1", 0.0, 1.0, "assumed",
                              "share of the transmitted solar gain absorbed by air-coupled light layers")
     cab_air_front_share: float = P(0.55, "1", 0.3, 0.7, "assumed",

@@ -151,9 +151,9 @@ def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
     g_amb = cabin.air_to_ambient_W_K(f["m_fresh_kg_s"], cab)
     dx[:, 3] = cabin.air_heat_W(t_air, t_trim, t_env, t_amb, f["q_cab_hvac_W"], f["p_blow_W"], f["q_occ_W"],
                                 f["q_tr_W"], g_amb, cab) / cab.c_air_J_K
-    dx[:, 4] = cabin.trim_heat_W(t_air, t_trim, f["q_tr_W"], cab) / cab.c_trim_J_K
+    dx[:, 4] = cabin.trim_heat_W(t_air, t_trim, t_env, f["q_tr_W"], cab) / cab.c_trim_J_K
     dx[:, 5] = air.co2_rate_ppm_s(co2, f["m_fresh_kg_s"], f["co2_gen_ppm_m3_s"], cab, p.air)
-    dx[:, 6] = cabin.envelope_heat_W(t_air, t_env, f["q_abs_W"], f["q_env_W"], cab) / cab.c_env_J_K
+    dx[:, 6] = cabin.envelope_heat_W(t_air, t_trim, t_env, f["q_abs_W"], f["q_env_W"], cab) / cab.c_env_J_K
     return dx
 
 

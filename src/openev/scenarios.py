@@ -148,7 +148,7 @@ class Scenario:
         scale = 1.0 + nz.speed_rel * float(np.clip(rng.standard_normal(), -2.5, 2.5))
         v = trace["speed_m_s"].to_numpy() * scale
         p_trac = roadload.trace_traction_power(v, trace["grade"].to_numpy(), vehicle)
-        ext = _exterior_base(self.weather, n, self.heading_deg, body_params or BodyParams())
+        ext = exterior_base(self.weather, n, self.heading_deg, body_params or BodyParams())
         t_amb, i_sol = ext["t_amb_K"], ext["i_sol_W_m2"]
         offset = nz.t_amb_offset_K * rng.standard_normal()
         t_amb = t_amb + offset + nz.t_amb_ou_K * _ou(rng, n, nz.tau_s)
@@ -179,7 +179,7 @@ SOLAR_DT_S = 60.0  # sun position and transposition every minute, interpolated t
 
 
 @lru_cache(maxsize=64)
-def _exterior_base(weather, n: int, heading_deg, body_params: BodyParams) -> dict[str, np.ndarray]:
+def exterior_base(weather, n: int, heading_deg, body_params: BodyParams) -> dict[str, np.ndarray]:
     """The seed-independent exterior of a trip of ``n`` samples: ambient, irradiance, sky, wind and the
     sun on glazing and body (pvlib: sun position, Perez transposition) for ``heading_deg`` or averaged
     over :data:`HEADINGS_DEG`."""

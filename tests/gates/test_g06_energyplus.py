@@ -1,13 +1,12 @@
 """G06 EnergyPlus: a fresh EnergyPlus 25.2.0 run of the committed IDF reproduces the stored
-outputs; the two-node cabin re-identified on one day is within 0.20 degC RMSE of EnergyPlus on
+outputs; the plant's three-node cabin re-identified on one day is within 0.20 degC RMSE of EnergyPlus on
 that day and 0.50 degC on a held-out day, every identified parameter inside its bounds."""
 
 import numpy as np
-import pytest
 
 from openev.validation import energyplus as ep
 
-CLAIM = "EnergyPlus re-run reproduces stored outputs; re-identified two-node <= 0.20 degC (id day), <= 0.50 (held out)"
+CLAIM = "EnergyPlus re-run reproduces stored outputs; re-identified three-node <= 0.20 degC (id day), <= 0.50 (held out)"
 TOL_ID_K, TOL_VAL_K = 0.20, 0.50
 
 
@@ -21,20 +20,15 @@ def test_fresh_run_reproduces_stored_outputs(gate, tmp_path):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="the plant's two-node cabin sees the sun as one horizontal number and has no "
-                   "sky long-wave path: on the corrected IDF (Country terrain, windshield 60 deg from vertical) the "
-                   "re-identified two-node reaches 1.22 K / 1.84 K with solar_aperture_m2 and ua_trim_W_K at their "
-                   "bounds; the exterior ladder (validation.cabin_ladder, data/energyplus/ladder_exploration.csv) "
-                   "reaches 0.17 K / 0.34 K with a three-node cabin and the nonlinear exterior, not yet in the plant")
-def test_reidentified_two_node_matches_energyplus(gate):
+def test_reidentified_plant_cabin_matches_energyplus(gate):
     r = ep.compare()
     v, lo, hi = r["reid"]["values"], r["reid"]["lower"], r["reid"]["upper"]
     inside = all(lo[k] <= v[k] <= hi[k] for k in v)
     at_bound = [k for k in v if min(v[k] - lo[k], hi[k] - v[k]) <= 1e-6 * (hi[k] - lo[k])]
     rid, rval = r["reidentified"]["id_day"], r["reidentified"]["val_day"]
-    ok1 = gate("G06", "re-identified two-node vs EnergyPlus, identification day RMSE", CLAIM,
+    ok1 = gate("G06", "re-identified three-node vs EnergyPlus, identification day RMSE", CLAIM,
                f"{rid:.2f} K (as-is {r['as_is']['id_day']:.2f}); at bound: {','.join(at_bound) or 'none'}",
                f"<= {TOL_ID_K} K", rid <= TOL_ID_K and inside)
-    ok2 = gate("G06", "re-identified two-node vs EnergyPlus, held-out day RMSE", CLAIM,
+    ok2 = gate("G06", "re-identified three-node vs EnergyPlus, held-out day RMSE", CLAIM,
                f"{rval:.2f} K (as-is {r['as_is']['val_day']:.2f})", f"<= {TOL_VAL_K} K", rval <= TOL_VAL_K)
     assert ok1 and ok2

@@ -13,10 +13,17 @@ P = PlantParams()
 
 
 def obs(t_batt=300.0, t_cab=296.0, co2=700.0, t_amb=303.15, time_s=1000.0, key="C"):
-    x = np.array([0.7, t_batt, t_batt, t_cab, t_cab, co2])
+    x = np.array([0.7, t_batt, t_batt, t_cab, t_cab, co2, t_cab])
     sc = scenarios.get(key)
-    return Observation(time_s, x, np.array([0.7, t_batt, t_cab, co2]), np.array([10e3, t_amb, 500.0, 2.0]),
-                       np.full(5, 0.3), sc, P)
+    # disturbances: traction, ambient, sun, occupants, sky 15 K below ambient, sun through the glazing and on
+    # the body, 15 m/s of air over it
+    d = np.array([10e3, t_amb, 500.0, 2.0, t_amb - 15.0, 250.0, 2000.0, 15.0])
+    return Observation(time_s, x, np.array([0.7, t_batt, t_cab, co2]), d, np.full(5, 0.3), sc, P)
+
+
+def persistence(o, horizon=10):
+    """The disturbances held over the horizon (a forecast an MPC test can pass explicitly)."""
+    return np.repeat(o.d[None], horizon, axis=0)
 
 
 @pytest.mark.parametrize("key", ["C", "D"])
@@ -73,8 +80,8 @@ def test_forecaster_is_seeded_and_exact_on_the_current_step():
     f2.reset(sc, 3, dist)
     a, b = f1.forecast(600), f2.forecast(600)
     np.testing.assert_array_equal(a, b)
-    assert a.shape == (f1.horizon, 4)
-    np.testing.assert_allclose(a[0], dist.iloc[600:610][["p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ"]].mean())
+    assert a.shape == (f1.horizon, vocabulary.N_D)
+    np.testing.assert_allclose(a[0], dist.iloc[600:610][list(vocabulary.DISTURBANCES)].mean())
     end = f1.forecast(int(sc.duration_s) - 10)  # past the end: last block held
     assert np.isfinite(end).all()
     with pytest.raises(RuntimeError, match="reset"):
@@ -139,7 +146,8 @@ def test_outside_air_flow_floor_holds_in_every_plan():
     cfg = control.MPCConfig(horizon=10, samples=32, iterations=2, first_iterations=3, fresh_flow_min=0.22)
     mpc = control.CEMMPC(models.Nominal(P), cfg)
     mpc.reset(scenarios.get("E"), 1)
-    mpc.act(obs(t_cab=c_to_k(30.0).item(), t_amb=c_to_k(42.0).item(), co2=760.0, key="E"), None)
+    o = obs(t_cab=c_to_k(30.0).item(), t_amb=c_to_k(42.0).item(), co2=760.0, key="E")
+    mpc.act(o, persistence(o))
     assert (mpc.best[:, 1] * mpc.best[:, 3] >= 0.22 - 1e-12).all()
 
 
@@ -155,13 +163,14 @@ def test_flow_floor_per_step_and_by_hvac_mode():
     # the MPC's floor follows the forecast's mode: 0.22 in cooling, 0.18 in heating
     cfg = control.MPCConfig(horizon=10, samples=32, iterations=2, first_iterations=3)
     mpc = control.CEMMPC(models.Nominal(P), cfg)
-    d = np.tile([10e3, c_to_k(30.0).item(), 500.0, 2.0], (10, 1))
+    d = np.tile(obs(t_amb=c_to_k(30.0).item()).d, (10, 1))
     d[6:, 1] = c_to_k(-10.0).item()
     np.testing.assert_array_equal(mpc.flow_floor(d, P), [0.22] * 6 + [0.18] * 4)
     same = control.CEMMPC(models.Nominal(P), replace(cfg, fresh_flow_min_heating=None))
     np.testing.assert_array_equal(same.flow_floor(d, P), np.full(10, 0.22))
     mpc.reset(scenarios.get("REAL_cold"), 1)
-    mpc.act(obs(t_cab=c_to_k(15.0).item(), t_amb=c_to_k(-20.0).item(), t_batt=c_to_k(-10.0).item(), key="REAL_cold"), None)
+    o = obs(t_cab=c_to_k(15.0).item(), t_amb=c_to_k(-20.0).item(), t_batt=c_to_k(-10.0).item(), key="REAL_cold")
+    mpc.act(o, persistence(o))
     q_plan = mpc.best[:, 1] * mpc.best[:, 3]
     assert (q_plan >= 0.18 - 1e-12).all()
     with pytest.raises(ValueError, match="fresh_flow_min_heating"):
@@ -206,10 +215,10 @@ def test_act_batch_refuses_members_that_cannot_share_a_rollout():
 def test_rollout_adds_the_disturbance_estimate_to_every_step():
 
     rng = np.random.default_rng(5)
-    x0 = np.tile([0.7, 305.0, 304.0, 310.0, 312.0, 800.0], (6, 1)) + rng.normal(0, 0.5, (6, 6))
+    x0 = np.tile([0.7, 305.0, 304.0, 310.0, 312.0, 800.0, 315.0], (6, 1)) + rng.normal(0, 0.5, (6, 7))
     u = rng.uniform(0.1, 0.9, (6, 7, 5))
-    d = np.tile([8e3, 308.0, 600.0, 2.0], (6, 7, 1))
-    bias = np.array([0.0, 0.01, -0.02, 0.3, 0.1, 0.0])
+    d = np.tile([8e3, 308.0, 600.0, 2.0, 295.0, 250.0, 1500.0, 12.0], (6, 7, 1))
+    bias = np.array([0.0, 0.01, -0.02, 0.3, 0.1, 0.0, -0.1])
     predictors = runner._models()
     for name in ("nominal", "sciml", "oracle", "blackbox"):
         m = predictors[name]
@@ -219,7 +228,7 @@ def test_rollout_adds_the_disturbance_estimate_to_every_step():
             x = m.predict(x, u[:, k], d[:, k]) + bias
             ref.append(x)
         np.testing.assert_allclose(xs, np.stack(ref, axis=1), rtol=1e-12, atol=1e-9, err_msg=name)
-        np.testing.assert_array_equal(models.rollout(m, x0, u, d, bias=np.zeros(6)), models.rollout(m, x0, u, d))
+        np.testing.assert_array_equal(models.rollout(m, x0, u, d, bias=np.zeros(7)), models.rollout(m, x0, u, d))
     k = predictors["koopman"]  # the lifted propagation shifts only the linear observables: exact on the first step
     np.testing.assert_allclose(models.rollout(k, x0, u, d, bias=bias)[:, 1], k.predict(x0, u[:, 0], d[:, 0]) + bias,
                                rtol=1e-12)
@@ -230,11 +239,11 @@ def test_offset_estimate_converges_to_a_constant_model_error():
     cfg = control.MPCConfig(horizon=6, samples=32, iterations=1, first_iterations=1, offset_gain=0.3)
     mpc = control.CEMMPC(model, cfg)
     mpc.reset(scenarios.get("A"), 0)
-    err = np.array([0.0, 0.02, -0.01, 0.5, 0.2, 0.0])  # the "plant" runs warmer than the model in the cabin
+    err = np.array([0.0, 0.02, -0.01, 0.5, 0.2, 0.0, 0.1])  # the "plant" runs warmer than the model in the cabin
     o = obs(t_cab=c_to_k(30.0).item(), key="A", time_s=0.0)
     n = 12
     for k in range(n):
-        u = mpc.act(o, None)
+        u = mpc.act(o, persistence(o, cfg.horizon))
         x = model.predict(o.x[None], u[None], o.d[None])[0] + err
         o = Observation(o.time_s + 10.0, x, plant.observe(x, P), o.d, u, o.scenario, P)
     mpc._update_offset(o)  # the estimate after n observed steps
@@ -269,7 +278,7 @@ def test_baseline_proposal_bounds_the_chosen_plans_model_cost():
         for c in (cfg, replace(cfg, baseline_proposal=False)):
             mpc = control.CEMMPC(model, c)
             mpc.reset(scenarios.get("C"), seed)
-            mpc.act(o, None)
+            mpc.act(o, d)
             j_base = baseline_cost(c)
             if c.baseline_proposal:
                 assert mpc.step_info()["cost"] <= j_base * (1 + 1e-12)

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -27,32 +29,36 @@ def test_stored_outputs_cover_both_days():
         ep.day(df, (1, 1))
 
 
-def test_two_node_zoh_is_the_plant_cabin():
-    """The minute-step exact hold equals the plant's 1 s Euler cabin to well under the gate's tolerance."""
+def test_minute_steps_are_the_plant_cabin():
+    """The minute-step exponential integration equals the plant's 1 s Euler cabin, driven by the same
+    exterior, to well under the gate's tolerance."""
     p = PlantParams()
-    d = ep.day(ep.load_outputs(), ep.ID_DAY).iloc[:181].reset_index(drop=True)
-    zoh = ep.two_node(d, p.cabin)
-    x = np.array([[0.8, 300.0, 300.0, d.t_zone_C.iloc[0] + 273.15, d.t_mrt_C.iloc[0] + 273.15, 420.0]])
-    g = ep.ghi(d)
+    d = ep.day(ep.load_outputs(), ep.ID_DAY).iloc[:361].reset_index(drop=True)
+    drv = ep.drivers(d)
+    minute = ep.plant_cabin(d, p.cabin, drv)
+    t0 = d.t_mrt_C.iloc[0] + 273.15
+    x = np.array([[0.8, 300.0, 300.0, d.t_zone_C.iloc[0] + 273.15, t0, 420.0, t0]])
+    # the plant's air loses to ambient through its infiltration: scale it to the IDF's at the site's density
+    cab = dataclasses.replace(p.cabin, m_inf_kg_s=ep.infiltration_W_K(p.cabin) / p.cabin.cp_air_J_kgK)
+    q = dataclasses.replace(p, cabin=cab)
     for k in range(1, len(d)):
-        dk = np.array([[0.0, d.t_amb_C.iloc[k] + 273.15, g[k], 0.0]])
+        dk = np.array([[0.0, drv["t_amb_K"][k], 0.0, 0.0, drv["t_sky_K"][k], p.body.tau_glazing * drv["q_glaz_W"][k],
+                        drv["q_body_W"][k], drv["wind_m_s"][k]]])
         for _ in range(60):
-            x = plant.step(x, np.zeros((1, 5)), dk, p, check=False)
-    assert abs(x[0, 3] - 273.15 - zoh[-1]) < 0.02
+            x = plant.step(x, np.zeros((1, 5)), dk, q, check=False)
+    assert abs(x[0, 3] - 273.15 - minute[-1]) < 0.02
 
 
-def test_structural_bound_nests_the_reidentification():
-    """The bound frees a superset of the re-identified parameters (and a sky loss that may be
-    zero), so on the identification day it can only fit as well or better; the explicit solar
-    input reproduces the plant's aperture x GHI exactly."""
+def test_reidentification_fits_better_and_stays_inside_its_bounds():
     df = ep.load_outputs()
     cab = PlantParams().cabin
-    d1, d2 = ep.day(df, ep.ID_DAY), ep.day(df, ep.VAL_DAY)
-    np.testing.assert_array_equal(ep.two_node(d1, cab),
-                                  ep.two_node(d1, cab, q_sol_W=cab.solar_aperture_m2 * ep.ghi(d1)))
-    assert ep.two_node(d1, cab, q_sky_W=100.0)[-1] < ep.two_node(d1, cab)[-1]  # a loss cools
-    reid = ep.rmse_day(d1, ep.reidentify(d1, cab)["cabin"])
-    bound = ep.structural_bound(d1, d2, cab)
-    assert bound["ghi"]["id_day"] <= reid + 1e-3
-    assert set(bound["ghi"]["values"]) == set(ep.BOUND_FIELDS) | {"q_sky_W"}
-    assert ep.SKY_LOSS_BOUNDS_W[0] <= bound["transmitted"]["values"]["q_sky_W"] <= ep.SKY_LOSS_BOUNDS_W[1]
+    d1 = ep.day(df, ep.ID_DAY)
+    drv = ep.drivers(d1)
+    reid = ep.reidentify(d1, cab, drv)
+    assert ep.rmse_day(d1, reid["cabin"], drv) <= ep.rmse_day(d1, cab, drv)
+    assert set(reid["values"]) == set(ep.REID_FIELDS)
+    assert all(reid["lower"][k] <= v <= reid["upper"][k] for k, v in reid["values"].items())
+    # the drivers come from the weather alone and the sun is on the car only by day
+    night = drv["sun_altitude_deg"] < -5
+    assert (drv["q_glaz_W"][night] == 0).all() and (drv["q_body_W"][night] == 0).all()
+    assert (drv["t_sky_K"] < drv["t_amb_K"]).mean() > 0.9

@@ -35,8 +35,8 @@ def test_plans_have_the_papers_sizes():
 
 
 def test_variants_perturb_the_plant_or_the_controller_never_both():
-    plant, ctrl = ex.variant_params("cabin.ua_W_K*1.2")
-    assert plant.cabin.ua_W_K == pytest.approx(1.2 * P.cabin.ua_W_K) and ctrl == P
+    plant, ctrl = ex.variant_params("cabin.h_ae_W_K*1.2")
+    assert plant.cabin.h_ae_W_K == pytest.approx(1.2 * P.cabin.h_ae_W_K) and ctrl == P
     plant, ctrl = ex.variant_params("guards.co2_guard_ppm*0.8")
     assert plant == P and ctrl.guards.co2_guard_ppm == pytest.approx(0.8 * P.guards.co2_guard_ppm)
     plant, ctrl = ex.variant_params("guards.t_batt_guard_margin*0.8")
@@ -155,9 +155,9 @@ def test_batches_group_mpc_runs_that_can_decide_together():
 def test_design_check_variants():
     assert ex.split_variant("design:grad_80@battery.r0_ref_ohm*0.8") == ("grad_80", "battery.r0_ref_ohm*0.8")
     assert ex.split_variant("design:plain") == ("plain", "nominal")
-    assert ex.split_variant("cabin.ua_W_K*1.2") == (None, "cabin.ua_W_K*1.2")
+    assert ex.split_variant("cabin.h_ae_W_K*1.2") == (None, "cabin.h_ae_W_K*1.2")
     with pytest.raises(ValueError, match="unknown design step"):
-        ex.split_variant("design:nope@cabin.ua_W_K*1.2")
+        ex.split_variant("design:nope@cabin.h_ae_W_K*1.2")
     plant_p, ctrl_p = ex.variant_params("design:selected@battery.r0_ref_ohm*0.8")
     assert plant_p.battery.r0_ref_ohm == pytest.approx(0.8 * ctrl_p.battery.r0_ref_ohm)
     runs = ex.plan("design_check")

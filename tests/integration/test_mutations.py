@@ -97,7 +97,7 @@ def test_a_number_typed_into_the_paper(repo, typed):
     assert_fails(run_gates(repo, PAPER), r"[1-9] stray numbers")
 
 
-@pytest.mark.parametrize("field, factor", [("ua_W_K", 3.0), ("r0_ref_ohm", 4.0)])
+@pytest.mark.parametrize("field, factor", [("h_ae_W_K", 3.0), ("r0_ref_ohm", 4.0)])
 def test_a_plant_parameter_changed_after_the_runs(repo, field, factor):
     params = repo / "src/openev/params.py"
     m = re.search(rf"^    {field}: float = P\(([0-9.e+-]+),", params.read_text(), flags=re.M)

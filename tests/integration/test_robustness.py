@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from openev import control, env, episode, evaluate, experiments, fmu, manifest, models, paths, plant, scenarios
+from openev import control, env, episode, evaluate, experiments, fmu, manifest, metrics, models, paths, plant, scenarios
 from openev.experiments import cache, runner
 from openev.params import PlantParams
 from openev.vocabulary import Observation
@@ -93,7 +93,7 @@ def test_fmu_declares_the_range_of_every_input_and_parameter():
     for sv in root.find("ModelVariables"):
         real = sv.find("Real")
         if sv.get("causality") in ("input", "parameter"):
-            assert real.get("min") is not None and real.get("max") is not None or real.get("unit") in ("J/K", "W/K"), \
+            assert real.get("min") is not None and real.get("max") is not None or real.get("unit") in ("J/K", "W/K", "m2"), \
                 sv.get("name")
     u = next(sv for sv in root.find("ModelVariables") if sv.get("name") == "u_comp").find("Real")
     assert (u.get("min"), u.get("max")) == ("0.0", "1.0")
@@ -212,7 +212,7 @@ def test_a_slow_decision_exceeds_the_time_limit():
 
 
 def test_finished_user_runs_are_kept_for_the_same_controller_code(tmp_path):
-    kpi = {m: 1.0 for m in METRICS}
+    kpi = {m: 1.0 for m in metrics.ALL_METRICS}
     lines = [{"version": "v1", "plant": "python", "scenario": "A", "seed": 0, **kpi},
              {"version": "v0", "plant": "python", "scenario": "A", "seed": 1, **kpi},  # older code: not reused
              {"version": "v1", "plant": "fmu", "scenario": "C", "seed": 0, **kpi}]
@@ -329,7 +329,7 @@ class _Diverging(models.Nominal):
     name = "diverging"
 
     def rollout(self, x0, u_seq, d_seq, bias=None):
-        return np.full((len(x0), u_seq.shape[1] + 1, 6), np.nan)
+        return np.full((len(x0), u_seq.shape[1] + 1, x0.shape[1]), np.nan)
 
 
 def test_an_mpc_whose_model_diverges_stops_with_a_clear_error():

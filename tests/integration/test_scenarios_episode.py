@@ -24,7 +24,7 @@ def test_disturbances_deterministic_per_seed_and_different_across_seeds():
     pd.testing.assert_frame_equal(a, b)
     assert not np.allclose(a.t_amb_K, c.t_amb_K)
     np.testing.assert_array_equal(s.initial_state(3), s.initial_state(3))
-    assert list(a.columns) == ["time_s", "speed_m_s", "p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ"]
+    assert list(a.columns) == ["time_s", "speed_m_s", *vocabulary.DISTURBANCES]
 
 
 def test_real_scenarios_follow_tmy3_weather():
@@ -82,7 +82,8 @@ def test_metrics_on_a_hand_made_frame():
                       "pmv": np.r_[np.full(5, 1.0), np.full(6, -5.0)], "co2_ppm": np.linspace(420, 1420, n),
                       "t_core_K": np.full(n, 301.0), "t_surf_K": np.full(n, 300.0), "n_occ": np.full(n, 2.0),
                       "severity": np.full(n, 360.0), "t_batt_K": np.full(n, 300.6),
-                      "t_air_K": np.full(n, 295.0)})
+                      "t_air_K": np.full(n, 295.0), "p_trac_W": np.full(n, 7200.0), "speed_m_s": np.full(n, 10.0),
+                      "p_unmet_W": np.zeros(n), "p_brake_W": np.zeros(n)})
     f.loc[3, "t_batt_K"] = P.guards.t_batt_max_K + 1.0  # one second above the pack limit
     m = metrics.compute(f, P)
     assert m["violation_s"] == 1.0
@@ -93,3 +94,5 @@ def test_metrics_on_a_hand_made_frame():
     dose = np.sum((np.linspace(420, 1420, n) - 420) / 38000)
     assert m["health_pct"] == pytest.approx(100 * (1 - np.exp(-(25 / 3600) * dose / 2)))
     assert metrics.gain_pct(2.0, 1.5) == pytest.approx(25.0)
+    assert m["e_trac_kWh"] == pytest.approx(7200 * 11 / 3.6e6) and m["distance_km"] == pytest.approx(0.11)
+    assert m["wh_per_km"] == pytest.approx((7200 + P.vehicle.p_aux_W + 3600) * 11 / 3600 / 0.11)

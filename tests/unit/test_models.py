@@ -53,7 +53,10 @@ def test_fused_nominal_is_the_plant_with_nominal_closures(monkeypatch):
     np.testing.assert_allclose(coarse[:, 0], x[:, 0], rtol=1e-6)
     two = models.Nominal(P, substeps=2).predict(X, U, D)
     assert np.abs(two[:, 0] - x[:, 0]).max() < np.abs(coarse[:, 0] - x[:, 0]).max()
-    assert np.abs(coarse[:, TEMPS] - x[:, TEMPS]).max() < 0.15  # Euler at 10 s, the residual absorbs it
+    # Euler at 10 s, the residual absorbs it; the envelope is the stiffest node (time constant ~35 s at
+    # highway air speed, where the outside convection is largest), and halving the step halves its error
+    err = lambda y: np.abs(y[:, TEMPS] - x[:, TEMPS]).max()  # noqa: E731
+    assert err(coarse) < 0.25 and err(two) < 0.6 * err(coarse)
 
 
 def test_nominal_closures_differ_from_the_plant_only_in_the_hvac():

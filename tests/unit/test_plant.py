@@ -18,12 +18,13 @@ def test_cabin_and_co2_derivative_by_hand_with_hvac_off():
     q_tr, q_abs = 300.0, bp.alpha_body * 1800.0
     d_air = (2 * c.q_occ_W + (1 - c.beta_trim) * q_tr + m * c.cp_air_J_kgK * (308.15 - 318.0)
              + c.h_at_W_K * (325.0 - 318.0) + c.h_ae_W_K * (330.0 - 318.0)) / c.c_air_J_K
-    d_trim = (c.beta_trim * q_tr + c.h_at_W_K * (318.0 - 325.0)) / c.c_trim_J_K
+    d_trim = (c.beta_trim * q_tr + c.h_at_W_K * (318.0 - 325.0) + c.h_ie_W_K * (330.0 - 325.0)) / c.c_trim_J_K
     a = body.exterior_areas(bp)
     h_out = bp.h_natural_W_m2K43 * abs(330.0 - 308.15) ** (1 / 3) + c.h_forced_W_m2K_per_m_s * 12.0
     lw = bp.emissivity * exterior.SIGMA_W_M2K4 * (a["a_sky_m2"] * (290.0**4 - 330.0**4)
                                                    + a["a_gnd_m2"] * (308.15**4 - 330.0**4))
-    d_env = (q_abs + c.h_ae_W_K * (318.0 - 330.0) + a["a_ext_m2"] * h_out * (308.15 - 330.0) + lw) / c.c_env_J_K
+    d_env = (q_abs + c.h_ae_W_K * (318.0 - 330.0) + c.h_ie_W_K * (325.0 - 330.0)
+             + a["a_ext_m2"] * h_out * (308.15 - 330.0) + lw) / c.c_env_J_K
     d_co2 = (2 * P.air.co2_gen_m3_s * 1e6 - m / c.rho_air_kg_m3 * (900.0 - P.air.co2_amb_ppm)) / c.volume_m3
     assert x1[3] - X[3] == pytest.approx(d_air)
     assert x1[4] - X[4] == pytest.approx(d_trim)
@@ -107,10 +108,12 @@ def test_parked_hot_soak_reaches_its_steady_state():
     t_air, t_trim, t_env = x[0, 3], x[0, 4], x[0, 6]
     q_ext = float(np.asarray(plant.flows(x, np.zeros((1, 5)), d, P)["q_env_W"])[0])
     # steady: every node's balance is zero, and all the sun leaves through the exterior and the leaks
-    assert c.beta_trim * 350.0 + c.h_at_W_K * (t_air - t_trim) == pytest.approx(0.0, abs=1e-6)
-    assert (bp.alpha_body * 2000.0 + c.h_ae_W_K * (t_air - t_env) + q_ext) == pytest.approx(0.0, abs=1e-6)
+    assert (c.beta_trim * 350.0 + c.h_at_W_K * (t_air - t_trim) + c.h_ie_W_K * (t_env - t_trim)
+            == pytest.approx(0.0, abs=1e-6))
+    assert (bp.alpha_body * 2000.0 + c.h_ae_W_K * (t_air - t_env) + c.h_ie_W_K * (t_trim - t_env) + q_ext
+            == pytest.approx(0.0, abs=1e-6))
     assert 350.0 + bp.alpha_body * 2000.0 + q_ext + g_inf * (308.15 - t_air) == pytest.approx(0.0, abs=1e-6)
-    assert t_env > 308.15 and t_trim > t_air > 308.15  # sun-heated shell and seats, air between
+    assert min(t_env, t_trim, t_air) > 308.15 and t_trim > t_air  # sun-heated shell and seats above the air
 
 
 def test_observe_capacity_weighted():

@@ -15,7 +15,7 @@ from ..fmu import FMUPlant
 from ..params import PlantParams
 from ..validation import battery_reference as rb
 from ..validation import cabin_reference as rc
-from ..vocabulary import DISTURBANCES
+from ..vocabulary import DISTURBANCES, STATES
 
 BATTERY_U = (0.8, 0.7, 0.5, 0.2, 0.4)  # the command under which each scenario's battery load is drawn
 CROSS_U = (0.8, 0.9, 0.6, 0.3, 0.3)  # the FMU cross-check: a pull-down with the pack conditioned
@@ -55,13 +55,15 @@ def fmu_cross_check(p: PlantParams | None = None, scenario_key: str = "A", seed:
         f.close()
     d = py_frame[list(DISTURBANCES)].to_numpy()[:-1]
     x0 = sc.initial_state(seed)
-    ref = rc.simulate_8node(np.tile(u, (len(d), 1)), d, x0[3], x0[4], p)
+    ix = {k: STATES.index(k) for k in ("t_air_K", "t_trim_K", "t_env_K")}
+    ref = rc.simulate_8node(np.tile(u, (len(d), 1)), d, x0[ix["t_air_K"]], x0[ix["t_trim_K"]], p,
+                            t0_env_K=x0[ix["t_env_K"]])
     rows = []
     for check, a, b in (("cabin air vs 8-node reference", fmu_frame["t_air_K"].to_numpy(), rc.mean_air(ref, p.reference)),
                         ("pack temperature vs two-state plant", fmu_frame["t_batt_K"].to_numpy(),
                          py_frame["t_batt_K"].to_numpy()),
                         ("CO2 vs plant", fmu_frame["co2_ppm"].to_numpy(), py_frame["co2_ppm"].to_numpy()),
-                        ("cabin air vs two-node plant", fmu_frame["t_air_K"].to_numpy(), py_frame["t_air_K"].to_numpy())):
+                        ("cabin air vs three-node plant", fmu_frame["t_air_K"].to_numpy(), py_frame["t_air_K"].to_numpy())):
         e = a - b
         rows.append({"check": check, "unit": "ppm" if check.startswith("CO2") else "K",
                      "rmse": float(np.sqrt(np.mean(e ** 2))), "max_abs": float(np.abs(e).max())})

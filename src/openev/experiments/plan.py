@@ -21,7 +21,7 @@ MAIN_SEEDS = tuple(range(15))
 ABLATION_SEEDS = tuple(range(3))
 SENSITIVITY_SEEDS = (0,)
 MODELS = ("nominal", "blackbox", "koopman", "sciml", "oracle")
-SENSITIVITY_PARAMS = ("cabin.c_air_J_K", "cabin.c_trim_J_K", "cabin.ua_W_K", "cabin.solar_aperture_m2",
+SENSITIVITY_PARAMS = ("cabin.c_air_J_K", "cabin.c_trim_J_K", "cabin.h_forced_W_m2K_per_m_s", "body.tau_glazing",
                       "heat_pump.cop_cool_ref", "heat_pump.cop_heat_ref", "battery.r0_ref_ohm",
                       "battery.ha_W_K", "battery.c_core_J_K")
 SENSITIVITY_GUARDS = ("guards.co2_guard_ppm", "guards.t_batt_guard_margin")

@@ -1,7 +1,7 @@
 """Building the independent FMU plant: FMI 2.0 co-simulation in C (``fmu/src/model.c``).
 
 The FMU re-implements the coupled plant at higher fidelity and with its own integrator:
-an 8-node cabin (the reference cabin's network), an N-layer battery (the reference
+an 8-node cabin (the reference cabin's network and its per-surface exterior), an N-layer battery (the reference
 battery's slab), the heat pump with the capacity split and approach-temperature
 saturation, the Thevenin pack and the CO2 balance, all advanced by classic fourth-order
 Runge-Kutta (``n_substeps`` per communication step).  Only the equations are shared with
@@ -32,6 +32,7 @@ from xml.sax.saxutils import escape
 
 from .. import paths
 from ..params import PlantParams
+from ..physics.exterior import SIGMA_W_M2K4
 from ..units import R_GAS_J_MOL_K
 from ..validation import cabin_reference as rc
 from ..vocabulary import DISTURBANCE_RANGE, DISTURBANCES, INPUTS, STATE_RANGE, STATES
@@ -73,7 +74,8 @@ def _param_vars(p: PlantParams) -> list[Var]:
                       "cop_heat_ref", "cop_heat_t_half_K", "cop_heat_width_K", "t_cop_ref_K", "t_mode_switch_K",
                       "eta_cab", "eta_batt", "t_evap_min_K", "t_cond_max_K", "t_chiller_min_K", "t_coolant_max_K",
                       "m_blow_max_kg_s", "p_blow_max_W", "g_loop_max_W_K", "p_pump_max_W"],
-        "cabin": ["volume_m3", "solar_aperture_m2", "m_inf_kg_s", "cp_air_J_kgK", "rho_air_kg_m3", "q_occ_W"],
+        "cabin": ["volume_m3", "m_inf_kg_s", "cp_air_J_kgK", "rho_air_kg_m3", "q_occ_W"],
+        "body": ["alpha_body", "emissivity", "h_natural_W_m2K43"],
         "air": ["co2_gen_m3_s", "co2_amb_ppm"],
     }
     for sub, names in used.items():
@@ -97,14 +99,21 @@ def _reference_vars(p: PlantParams) -> list[Var]:
          Var("ref.occ_front", "parameter", "1", r.cab_occ_front, "share of occupant heat in the front zone"),
          Var("ref.air_front_share", "parameter", "1", r.cab_air_front_share, "capacity share of the front air zone"),
          Var("ref.ua_direct_W_K", "parameter", "W/K", r.cab_ua_direct_W_K, "air to ambient not through a surface"),
-         Var("ref.solar_air", "parameter", "1", ref.solar_air, "share of the solar gain into the air zones")]
+         Var("ref.solar_air", "parameter", "1", ref.solar_air, "share of the transmitted sun into the air zones"),
+         Var("ref.h_forced_W_m2K_per_m_s", "parameter", "W/(m2.K)/(m/s)", r.cab_h_forced_W_m2K_per_m_s,
+             "forced outside convection per m/s of air speed over the body")]
     for i, n in enumerate(rc.NODES):
         v.append(Var(f"ref.c_{n}_J_K", "parameter", "J/K", float(ref.c_J_K[i]), f"heat capacity of node {n}"))
-    for j, s in enumerate(rc.SURFACES):
+    for j, s in enumerate(rc.SURFACES):  # SURFACE_VARS per surface, contiguous (the C code strides over them)
         v += [Var(f"ref.g_front_{s}_W_K", "parameter", "W/K", float(ref.g_as_W_K[0, j]), f"front air to {s}"),
               Var(f"ref.g_rear_{s}_W_K", "parameter", "W/K", float(ref.g_as_W_K[1, j]), f"rear air to {s}"),
-              Var(f"ref.g_out_{s}_W_K", "parameter", "W/K", float(ref.g_out_W_K[j]), f"{s} to ambient"),
-              Var(f"ref.solar_{s}", "parameter", "1", float(ref.solar_surf[j]), f"share of the solar gain on {s}")]
+              Var(f"ref.a_ext_{s}_m2", "parameter", "m2", float(ref.a_ext_m2[j]), f"outside area of {s}"),
+              Var(f"ref.a_sky_{s}_m2", "parameter", "m2", float(ref.a_sky_m2[j]), f"long-wave area of {s} seeing the sky"),
+              Var(f"ref.a_gnd_{s}_m2", "parameter", "m2", float(ref.a_gnd_m2[j]),
+                  f"long-wave area of {s} seeing ground and air"),
+              Var(f"ref.solar_{s}", "parameter", "1", float(ref.solar_surf[j]), f"share of the transmitted sun on {s}"),
+              Var(f"ref.body_sun_{s}", "parameter", "1", float(ref.body_sun[j]),
+                  f"share of the sun the opaque body absorbs on {s}")]
     area = rc.view_weights()
     v.append(Var("ref.h_rad_W_K", "parameter", "W/K", r.cab_h_rad_W_K, "total long-wave exchange among surfaces"))
     for j, s in enumerate(rc.SURFACES):
@@ -117,7 +126,8 @@ _REF_FIELDS = {"ref.g_int_W_K": "batt_g_int_W_K", "ref.m_mix_base_kg_s": "cab_m_
                "ref.m_mix_blow": "cab_m_mix_blow", "ref.supply_front": "cab_supply_front",
                "ref.occ_front": "cab_occ_front", "ref.air_front_share": "cab_air_front_share",
                "ref.ua_direct_W_K": "cab_ua_direct_W_K", "ref.solar_air": "cab_solar_air",
-               "ref.h_rad_W_K": "cab_h_rad_W_K"}
+               "ref.h_rad_W_K": "cab_h_rad_W_K", "ref.h_forced_W_m2K_per_m_s": "cab_h_forced_W_m2K_per_m_s"}
+SURFACE_VARS = 7  # reference variables per surface: g_front, g_rear, a_ext, a_sky, a_gnd, solar, body_sun
 
 
 def _reference_range(v: Var, r) -> tuple[float, float | None]:
@@ -126,12 +136,13 @@ def _reference_range(v: Var, r) -> tuple[float, float | None]:
     if v.name in _REF_FIELDS:
         lo, hi = next(f.metadata["bounds"] for f in dataclasses.fields(r) if f.name == _REF_FIELDS[v.name])
         return float(lo), float(hi)
-    return {"J/K": (1.0, None), "W/K": (0.0, None), "1": (0.0, 1.0)}[v.unit]
+    return {"J/K": (1.0, None), "W/K": (0.0, None), "m2": (0.0, None), "1": (0.0, 1.0)}[v.unit]
 
 
 FLOW_OUTPUTS = (("p_comp_W", "W"), ("p_blow_W", "W"), ("p_pump_W", "W"), ("p_hvac_W", "W"), ("p_unmet_W", "W"),
                 ("p_brake_W", "W"), ("i_A", "A"), ("q_gen_W", "W"), ("q_cab_hvac_W", "W"), ("q_batt_hvac_W", "W"), ("cop", "1"))
-UNITS = {"soc": "1", "co2_ppm": "ppm", "p_trac_W": "W", "i_sol_W_m2": "W/m2", "n_occ": "1"}
+UNITS = {"soc": "1", "co2_ppm": "ppm", "p_trac_W": "W", "i_sol_W_m2": "W/m2", "n_occ": "1", "q_glaz_W": "W",
+         "q_body_W": "W", "v_air_m_s": "m/s"}
 # SI base-unit exponents (and factor) of every unit string the FMU uses (FMI 2.0 BaseUnit)
 BASE_UNITS = {
     "1": {}, "K": {"K": 1}, "W": {"kg": 1, "m": 2, "s": -3}, "W/K": {"kg": 1, "m": 2, "s": -3, "K": -1},
@@ -140,13 +151,17 @@ BASE_UNITS = {
     "kg/m3": {"kg": 1, "m": -3}, "m2": {"m": 2}, "m3": {"m": 3}, "m3/s": {"m": 3, "s": -1},
     "W/m2": {"kg": 1, "s": -3}, "V": {"kg": 1, "m": 2, "s": -3, "A": -1}, "A": {"A": 1},
     "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2}, "A.h": {"A": 1, "s": 1, "factor": 3600.0},
-    "ppm": {"factor": 1e-6},
+    "ppm": {"factor": 1e-6}, "m/s": {"m": 1, "s": -1},
+    "W/(m2.K)/(m/s)": {"kg": 1, "m": -1, "s": -2, "K": -1},
+    "W/(m2.K^(4/3))": None,  # K^(-4/3): no integer SI exponents, so no BaseUnit (optional in FMI 2.0)
 }
 
 
 def _base_unit(unit: str) -> str:
     if unit not in BASE_UNITS:
         raise KeyError(f"unit {unit!r} has no entry in openev.fmu.build.BASE_UNITS")
+    if BASE_UNITS[unit] is None:
+        return ""
     attrs = " ".join(f'{k}="{v!r}"' if k == "factor" else f'{k}="{v}"' for k, v in BASE_UNITS[unit].items())
     return f"<BaseUnit {attrs}/>"
 
@@ -160,7 +175,7 @@ def variables(p: PlantParams | None = None) -> list[Var]:
     v += _param_vars(p) + _reference_vars(p)
     v += [Var(u, "input", "1", 0.0, f"command {u}", 0.0, 1.0) for u in INPUTS]
     v += [Var(d, "input", UNITS.get(d, "K"), None, f"disturbance {d}", *DISTURBANCE_RANGE[d]) for d in DISTURBANCES]
-    v += [Var(s, "output", UNITS.get(s, "K"), None, f"state {s} (two-node vocabulary)", *STATE_RANGE[s])
+    v += [Var(s, "output", UNITS.get(s, "K"), None, f"state {s} (the plant's vocabulary)", *STATE_RANGE[s])
           for s in STATES]
     v += [Var("t_air_front_K", "output", "K", None, "front air zone"),
           Var("t_air_rear_K", "output", "K", None, "rear air zone"),
@@ -170,8 +185,9 @@ def variables(p: PlantParams | None = None) -> list[Var]:
 
 
 X0_DEFAULTS = {"soc": 0.8, "t_core_K": 298.15, "t_surf_K": 298.15, "t_air_K": 298.15, "t_trim_K": 298.15,
-               "co2_ppm": 420.0}
-D_DEFAULTS = {"p_trac_W": 0.0, "t_amb_K": 298.15, "i_sol_W_m2": 0.0, "n_occ": 1.0}
+               "co2_ppm": 420.0, "t_env_K": 298.15}
+D_DEFAULTS = {"p_trac_W": 0.0, "t_amb_K": 298.15, "i_sol_W_m2": 0.0, "n_occ": 1.0, "t_sky_K": 298.15, "q_glaz_W": 0.0,
+              "q_body_W": 0.0, "v_air_m_s": 0.0}
 
 
 def _start(v: Var) -> float:
@@ -198,7 +214,9 @@ def header(vars_: list[Var]) -> str:
     lines = ["/* generated by openev.fmu.build.write_sources from openev.fmu.build.variables() -- do not edit */",
              "#ifndef OPENEV_VARS_H", "#define OPENEV_VARS_H", f"#define N_VARS {len(vars_)}",
              f"#define N_LAYERS {N_LAYERS}", f'#define MODEL_GUID "{guid(vars_)}"',
-             f"#define R_GAS_J_MOL_K {R_GAS_J_MOL_K!r}  /* openev.units */"]
+             f"#define R_GAS_J_MOL_K {R_GAS_J_MOL_K!r}  /* openev.units */",
+             f"#define SIGMA_W_M2K4 {SIGMA_W_M2K4!r}  /* openev.physics.exterior */",
+             f"#define SURFACE_VARS {SURFACE_VARS}"]
     lines += [f"#define {_c_name(v.name)} {i}" for i, v in enumerate(vars_)]
     lines.append("static const double VAR_START[N_VARS] = {")
     lines += [f"    {_start(v)!r},  /* {v.name} */" for v in vars_]
@@ -220,7 +238,8 @@ def model_description(vars_: list[Var]) -> str:
     units = sorted({v.unit for v in vars_})
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            f'<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_NAME}" guid="{guid(vars_)}"',
-           '  description="OpenEV-ThermoSciML plant: 8-node cabin, N-layer battery, heat pump with capacity split, CO2"',
+           '  description="OpenEV-ThermoSciML plant: 8-node cabin with its exterior, N-layer battery, '
+           'heat pump with capacity split, CO2"',
            '  generationTool="openev.fmu" variableNamingConvention="structured" numberOfEventIndicators="0">',
            f'  <CoSimulation modelIdentifier="{MODEL_NAME}" canHandleVariableCommunicationStepSize="true"'
            ' canGetAndSetFMUstate="false" canSerializeFMUstate="false"/>',

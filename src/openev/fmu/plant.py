@@ -11,7 +11,7 @@ import numpy as np
 from .. import plant
 from ..params import PlantParams
 from ..vocabulary import DISTURBANCES, FLOW_COLUMNS, INPUTS, N_D, N_U, N_X, STATES
-from .build import FLOW_OUTPUTS, FMU_PATH, MODEL_NAME, _require, _start, guid, variables
+from .build import D_DEFAULTS, FLOW_OUTPUTS, FMU_PATH, MODEL_NAME, _require, _start, guid, variables
 
 
 class FMUPlant:
@@ -76,7 +76,7 @@ class FMUPlant:
 
     def reset(self, x0) -> np.ndarray:
         x0 = np.asarray(x0, dtype=float).reshape(N_X)
-        plant.validate(x0, np.zeros(N_U), np.array([0.0, 293.15, 0.0, 1.0]))
+        plant.validate(x0, np.zeros(N_U), np.array([D_DEFAULTS[k] for k in DISTURBANCES]))
         s = self._slave
         if self._ready:
             self._check(s.reset(), "reset")

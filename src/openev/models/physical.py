@@ -145,9 +145,9 @@ class PhysicsModel:
                                                           b.ha_W_K) / b.c_surf_J_K
             t_air_n = t_air + dt * cabin.air_heat_W(t_air, t_trim, t_env, t_amb, q_cab, h["p_blow"], h["q_occ"],
                                                     h["q_tr"], h["g_air"], cab) / cab.c_air_J_K
-            t_trim_n = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, h["q_tr"], cab) / cab.c_trim_J_K
+            t_trim_n = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, t_env, h["q_tr"], cab) / cab.c_trim_J_K
             q_ext = cabin.envelope_exterior_W(t_env, t_amb, h["t_sky"], h["v_air"], cab, p.body)
-            t_env = t_env + dt * cabin.envelope_heat_W(t_air, t_env, h["q_abs"], q_ext, cab) / cab.c_env_J_K
+            t_env = t_env + dt * cabin.envelope_heat_W(t_air, t_trim, t_env, h["q_abs"], q_ext, cab) / cab.c_env_J_K
             t_core, t_air, t_trim = t_core_n, t_air_n, t_trim_n
         out = np.empty_like(x)
         out[:, 0] = np.clip(soc0 + DT_S * battery.soc_rate(charge, b), 0.0, 1.0)

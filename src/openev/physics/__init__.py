@@ -3,7 +3,7 @@
 =============  =============================================================================
 ``battery``    two-state pack: OCV, Arrhenius R0, BMS limit, Thevenin current, heat balances, aging
 ``heatpump``   mode switch, COP laws, electrical powers, the capacity split, approach limits
-``cabin``      two-node air/trim heat balances, solar and occupant gains, outside-air flow
+``cabin``      three-node air/interior/envelope heat balances, the envelope's exterior, gains, outside air
 ``air``        CO2 mass balance, Rudnick–Milton rebreathed fraction, Wells–Riley proxy
 ``comfort``    PMV/PPD (ISO 7730, pythermalcomfort) and the occupant's radiant/air-speed inputs
 ``roadload``   drive-cycle speed to traction power at the battery

@@ -117,16 +117,19 @@ def surfaces(p: BodyParams) -> tuple[Surface, ...]:
                  for s in raw)
 
 
-@lru_cache(maxsize=16)
-def exterior_areas(p: BodyParams) -> dict[str, float]:
-    """Areas of the envelope [m2]: ``a_ext`` in contact with outside air, ``a_sky`` the long-wave
-    equivalent area that sees the sky and ``a_gnd`` the ground and the air (both at the dry-bulb).
+@lru_cache(maxsize=64)
+def exterior_areas(p: BodyParams, names: tuple[str, ...] | None = None) -> dict[str, float]:
+    """Areas of the envelope (or of the surfaces ``names``) [m2]: ``a_ext`` in contact with outside
+    air, ``a_sky`` the long-wave equivalent area that sees the sky and ``a_gnd`` the ground and the
+    air (both at the dry-bulb).
 
     EnergyPlus splits a surface's sky-facing view ``F = (1 + cos tilt)/2`` between sky and air by
     ``sqrt(F)`` (eplus_eng), so the sky sees ``A F sqrt(F)`` and ground and air the rest.
     """
     a_ext = a_sky = 0.0
     for s in surfaces(p):
+        if names is not None and s.name not in names:
+            continue
         f_sky = float(exterior.sky_view(s.tilt_deg))
         a_ext += s.area_m2
         a_sky += s.area_m2 * f_sky * np.sqrt(f_sky)

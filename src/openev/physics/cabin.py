@@ -6,17 +6,16 @@ The heat balances, one function each (arithmetic and the closures of
 
     C_air dT_air/dt  = Q_cab + P_blow + n q_occ + (1 - beta) Q_tr + G_amb (T_amb - T_air)
                        + h_at (T_trim - T_air) + h_ae (T_env - T_air)                     air_heat_W()
-    C_trim dT_trim/dt = beta Q_tr + h_at (T_air - T_trim)                                 trim_heat_W()
-    C_env dT_env/dt  = alpha Q_body + h_ae (T_air - T_env) + A_ext h_out (T_amb - T_env)
+    C_trim dT_trim/dt = beta Q_tr + h_at (T_air - T_trim) + h_ie (T_env - T_trim)          trim_heat_W()
+    C_env dT_env/dt  = alpha Q_body + h_ae (T_air - T_env) + h_ie (T_trim - T_env) + A_ext h_out (T_amb - T_env)
                        + eps sigma [A_sky (T_sky^4 - T_env^4) + A_gnd (T_amb^4 - T_env^4)]  envelope_heat_W()
 
 ``Q_tr`` is the solar power the glazing transmits and ``Q_body`` the irradiance on the sunlit
 body (disturbances from :func:`openev.physics.body.solar_gains_W`); ``G_amb = m_fresh c_p``
 the outside air the blower and the leaks bring (:func:`outside_air_kg_s`,
 :func:`air_to_ambient_W_K`); ``h_out = h_n |T_env - T_amb|^(1/3) + h_v V`` the outside convection
-at the air speed ``V`` over the body.  The interior exchanges with the air only: the ladder of
-structures fitted against EnergyPlus (``openev.validation.cabin_ladder``) drove an
-interior-envelope coupling to zero.
+at the air speed ``V`` over the body; ``h_ie`` the long-wave exchange between the interior's
+surfaces (dashboard, seats) and the inner faces of shell and glazing.
 
 References
 ----------
@@ -61,27 +60,38 @@ def air_heat_W(t_air_K, t_trim_K, t_env_K, t_amb_K, q_hvac_W, p_blow_W, q_occ_W,
             + p.h_at_W_K * (t_trim_K - t_air_K) + p.h_ae_W_K * (t_env_K - t_air_K))
 
 
-def trim_heat_W(t_air_K, t_trim_K, q_tr_W, p: CabinParams):
-    r"""Net heat into the interior node [W]: :math:`\beta Q_{tr} + h_{at}(T_{air}-T_{trim})`."""
-    return p.beta_trim * q_tr_W + p.h_at_W_K * (t_air_K - t_trim_K)
+def trim_heat_W(t_air_K, t_trim_K, t_env_K, q_tr_W, p: CabinParams):
+    r"""Net heat into the interior node [W]: :math:`\beta Q_{tr} + h_{at}(T_{air}-T_{trim}) + h_{ie}(T_{env}-T_{trim})`."""
+    return p.beta_trim * q_tr_W + p.h_at_W_K * (t_air_K - t_trim_K) + p.h_ie_W_K * (t_env_K - t_trim_K)
+
+
+def exterior_heat_W(t_K, t_amb_K, t_sky_K, v_air_m_s, a_ext_m2, a_sky_m2, a_gnd_m2, h_forced, bp: BodyParams):
+    r"""Heat the outside gives a surface of outside area ``a_ext_m2`` at ``t_K`` [W]: convection and grey long-wave.
+
+    .. math:: A_{ext}h_{out}(T_{amb}-T)
+              + \varepsilon\sigma[A_{sky}(T_{sky}^4-T^4) + A_{gnd}(T_{amb}^4-T^4)],
+              \quad h_{out} = h_n|T-T_{amb}|^{1/3} + h_v V
+
+    ``a_sky_m2`` / ``a_gnd_m2`` are the long-wave areas that see the sky / the ground and air
+    (:func:`openev.physics.body.exterior_areas`); the ground is taken at the dry-bulb temperature
+    (eplus_eng's default for a surface's ground view).
+    """
+    h = exterior.convection_W_m2K(t_K, t_amb_K, v_air_m_s, bp.h_natural_W_m2K43, h_forced)
+    t4 = t_K ** 4
+    lw = bp.emissivity * exterior.SIGMA_W_M2K4 * (a_sky_m2 * (t_sky_K ** 4 - t4) + a_gnd_m2 * (t_amb_K ** 4 - t4))
+    return a_ext_m2 * h * (t_amb_K - t_K) + lw
 
 
 def envelope_exterior_W(t_env_K, t_amb_K, t_sky_K, v_air_m_s, p: CabinParams, bp: BodyParams):
-    r"""Heat the outside gives the envelope [W] (negative when it loses): convection and grey long-wave.
-
-    .. math:: A_{ext}h_{out}(T_{amb}-T_{env})
-              + \varepsilon\sigma[A_{sky}(T_{sky}^4-T_{env}^4) + A_{gnd}(T_{amb}^4-T_{env}^4)]
-
-    The ground is taken at the dry-bulb temperature (eplus_eng's default for a surface's ground view).
-    """
+    """Heat the outside gives the envelope node [W]: :func:`exterior_heat_W` over the whole body's
+    outside areas at the plant's forced-convection coefficient."""
     a = body.exterior_areas(bp)
-    h = exterior.convection_W_m2K(t_env_K, t_amb_K, v_air_m_s, bp.h_natural_W_m2K43, p.h_forced_W_m2K_per_m_s)
-    t4 = t_env_K ** 4
-    lw = bp.emissivity * exterior.SIGMA_W_M2K4 * (a["a_sky_m2"] * (t_sky_K ** 4 - t4) + a["a_gnd_m2"] * (t_amb_K ** 4 - t4))
-    return a["a_ext_m2"] * h * (t_amb_K - t_env_K) + lw
+    return exterior_heat_W(t_env_K, t_amb_K, t_sky_K, v_air_m_s, a["a_ext_m2"], a["a_sky_m2"], a["a_gnd_m2"],
+                           p.h_forced_W_m2K_per_m_s, bp)
 
 
-def envelope_heat_W(t_air_K, t_env_K, q_abs_W, q_ext_W, p: CabinParams):
-    r"""Net heat into the envelope node [W]: :math:`\alpha Q_{body} + h_{ae}(T_{air}-T_{env}) + Q_{ext}`
+def envelope_heat_W(t_air_K, t_trim_K, t_env_K, q_abs_W, q_ext_W, p: CabinParams):
+    r"""Net heat into the envelope node [W]:
+    :math:`\alpha Q_{body} + h_{ae}(T_{air}-T_{env}) + h_{ie}(T_{trim}-T_{env}) + Q_{ext}`
     with :math:`Q_{ext}` from :func:`envelope_exterior_W`."""
-    return q_abs_W + p.h_ae_W_K * (t_air_K - t_env_K) + q_ext_W
+    return q_abs_W + p.h_ae_W_K * (t_air_K - t_env_K) + p.h_ie_W_K * (t_trim_K - t_env_K) + q_ext_W

@@ -2,7 +2,7 @@
 
 =======================  ==================================================================
 ``battery_reference``    N-layer conduction reference of the pack; the two-state reduction (G03)
-``cabin_reference``      8-node reference cabin; the two-node reduction and a one-node baseline (G04)
+``cabin_reference``      8-node reference cabin; the three-node reduction and a one-node baseline (G04)
 ``bmw``                  the battery and cabin anchored to 70 real BMW i3 trips (G05)
 ``energyplus``           the generated cabin IDF, EnergyPlus 25.2.0 runs, the comparison (G06)
 =======================  ==================================================================

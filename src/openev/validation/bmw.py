@@ -12,7 +12,7 @@ split and ``G_cs`` stay at the plant's (temperature data identify only ``R0/C`` 
 Baselines: persistence (the pack stays at its first reading) and ambient relaxation (the
 same model without Joule heat, ``hA`` fitted).
 
-Cabin: the plant's two-node cabin (capacities and air-to-trim convection from the plant)
+Cabin: the plant's three-node cabin (capacities and inside couplings from the plant)
 driven by the measured ambient and one of two HVAC inputs: the logged heating and A/C
 powers (``eta_heat`` through a heater-loop lag, ``COP_ac``), or the logged heater-core /
 evaporator temperature through a supply conductance.  Also fitted: the envelope
@@ -239,17 +239,20 @@ CABIN_VALID_K = (283.15 + 0.05, 273.15 + 39.8)
 # Two HVAC inputs: "power" drives the cabin with the logged heating and A/C powers (heating
 # through a first-order lag: the i3's heater warms a coolant loop); "supply" drives it with the
 # logged heater-core/evaporator temperature through a supply conductance (blower flow x cp,
-# constant because the blower speed is not logged).
-CABIN_FIELDS = {"power": ("eta_heat", "tau_heat_s", "cop_ac", "ua_W_K", "q_gain_W"),
-                "supply": ("g_supply_W_K", "ua_W_K", "q_gain_W")}
+# constant because the blower speed is not logged).  The logs carry neither sky, sun nor speed, so
+# the envelope's exterior is a fitted linear conductance ``ua_env_W_K`` to the logged ambient, and
+# the unlogged fresh air a fitted conductance ``g_fresh_W_K`` of the air node.
+CABIN_FIELDS = {"power": ("eta_heat", "tau_heat_s", "cop_ac", "g_fresh_W_K", "ua_env_W_K", "q_gain_W"),
+                "supply": ("g_supply_W_K", "g_fresh_W_K", "ua_env_W_K", "q_gain_W")}
 CABIN_BOUNDS = {"eta_heat": (0.3, 1.0),  # heater power reaching the cabin air (coolant loop, ducts)
                 "tau_heat_s": (30.0, 1200.0),  # lag of the heater's coolant loop and heater core
                 "cop_ac": (0.5, 4.0),  # cooling delivered per W of A/C power (R134a, i3)
                 "g_supply_W_K": (1.0, 300.0),  # supply air flow x cp (0.001-0.3 kg/s)
-                "ua_W_K": (5.0, 150.0),  # envelope plus the unlogged fresh-air conductance
+                "g_fresh_W_K": (2.0, 150.0),  # unlogged outside air and leaks x cp (0.002-0.15 kg/s)
+                "ua_env_W_K": (5.0, 300.0),  # envelope to ambient: the unlogged exterior, linear
                 "q_gain_W": (0.0, 1500.0)}  # unlogged sun and occupants, constant per fit
-CABIN_X0 = {"eta_heat": 0.8, "tau_heat_s": 200.0, "cop_ac": 2.0, "g_supply_W_K": 50.0, "ua_W_K": 40.0,
-            "q_gain_W": 200.0}
+CABIN_X0 = {"eta_heat": 0.8, "tau_heat_s": 200.0, "cop_ac": 2.0, "g_supply_W_K": 50.0, "g_fresh_W_K": 20.0,
+            "ua_env_W_K": 60.0, "q_gain_W": 200.0}
 
 
 def cabin_valid(batch: TripBatch) -> np.ndarray:
@@ -267,10 +270,12 @@ def cabin_start(batch: TripBatch) -> np.ndarray:
 
 
 def simulate_cabin(theta: dict, batch: TripBatch, hvac: str = "supply", c: CabinParams | None = None) -> np.ndarray:
-    """Two-node cabin air temperature of every trip, shape (B, K+1), in kelvin, with the HVAC input ``hvac``.
+    """The plant's three-node cabin air temperature of every trip, shape (B, K+1), in kelvin, with the
+    HVAC input ``hvac``.
 
     Before a trip's first valid reading the nodes are held at the reading; from it on the
-    model runs free (trim starting at the air reading).
+    model runs free (interior and envelope starting at the air reading).  The constant unlogged
+    gain ``q_gain_W`` enters as the plant's transmitted sun (split by ``beta_trim``).
     """
     if hvac not in CABIN_FIELDS:
         raise ValueError(f"hvac must be one of {sorted(CABIN_FIELDS)}, got {hvac!r}")
@@ -278,16 +283,15 @@ def simulate_cabin(theta: dict, batch: TripBatch, hvac: str = "supply", c: Cabin
     k0 = cabin_start(batch)
     y = batch.t_cab_K
     ta = y[np.arange(len(k0)), k0].copy()
-    tt = ta.copy()
+    tt, te = ta.copy(), ta.copy()
     q_heat = np.zeros(len(k0))
     out = np.empty_like(y)
-    share_trim = c.ua_trim_W_K / (c.ua_W_K + c.ua_trim_W_K)
-    ua_air, ua_trim = (1 - share_trim) * theta["ua_W_K"], share_trim * theta["ua_W_K"]
     a_heat = 1.0 - np.exp(-1.0 / theta.get("tau_heat_s", 1.0))
     for k in range(batch.i2_A2.shape[1] + 1):
         before = k <= k0
         ta = np.where(before, y[:, k], ta)
         tt = np.where(before, y[:, k], tt)
+        te = np.where(before, y[:, k], te)
         out[:, k] = ta
         if k == batch.i2_A2.shape[1]:
             break
@@ -299,10 +303,10 @@ def simulate_cabin(theta: dict, batch: TripBatch, hvac: str = "supply", c: Cabin
             else:
                 q_hvac = theta["g_supply_W_K"] * (batch.t_hx_K[:, k] - ta)
             # the plant's balances; no blower or occupant term (unlogged: the constant gain stands in)
-            q_air = cabin.air_heat_W(ta, tt, t_amb, q_hvac, 0.0, 0.0, theta["q_gain_W"], ua_air, c.h_at_W_K,
-                                     c.beta_trim)
-            q_trim = cabin.trim_heat_W(ta, tt, t_amb, theta["q_gain_W"], ua_trim, c.h_at_W_K, c.beta_trim)
-            ta, tt = ta + q_air / c.c_air_J_K, tt + q_trim / c.c_trim_J_K
+            q_air = cabin.air_heat_W(ta, tt, te, t_amb, q_hvac, 0.0, 0.0, theta["q_gain_W"], theta["g_fresh_W_K"], c)
+            q_trim = cabin.trim_heat_W(ta, tt, te, theta["q_gain_W"], c)
+            q_env = cabin.envelope_heat_W(ta, tt, te, 0.0, theta["ua_env_W_K"] * (t_amb - te), c)
+            ta, tt, te = ta + q_air / c.c_air_J_K, tt + q_trim / c.c_trim_J_K, te + q_env / c.c_env_J_K
     return out
 
 
@@ -336,14 +340,14 @@ def cabin_persistence(batch: TripBatch) -> np.ndarray:
 
 
 def cabin_holdout(batch: TripBatch, splits, hvac: str = "supply") -> pd.DataFrame:
-    """Held-out cabin RMSE of the fitted two-node cabin and of persistence, one row per split [K]."""
+    """Held-out cabin RMSE of the fitted three-node cabin and of persistence, one row per split [K]."""
     rows = []
     for name, (train, test) in splits.items():
         tr, te = batch.subset(train), batch.subset(test)
         fit = fit_cabin(tr, hvac)
         y, m = te.t_cab_K, _cabin_score_mask(te)
         rows.append({"split": name, "hvac_input": hvac, "n_test": len(test), "windows": int(m.sum()),
-                     "rmse_two_node_K": _pooled_rmse(simulate_cabin(fit["theta"], te, hvac) - y, m),
+                     "rmse_plant_K": _pooled_rmse(simulate_cabin(fit["theta"], te, hvac) - y, m),
                      "rmse_persistence_K": _pooled_rmse(cabin_persistence(te) - y, m),
                      "train_rmse_K": fit["train_rmse_K"], "at_bound": ",".join(fit["at_bound"]),
                      **{f"fit_{k}": v for k, v in fit["theta"].items()}})

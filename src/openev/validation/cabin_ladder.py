@@ -10,13 +10,15 @@ the RMSEs and which fitted parameters sit at a bound.
 
 Rungs (``RUNGS``)::
 
-    plant       the plant's two-node cabin, solar = aperture x GHI (what gate G06 judges today)
-    sky_linear  + a constant loss from the trim node (the structure bound of notebook 06)
+    two_node    the earlier plant's two-node cabin: solar = aperture x GHI, linear losses of air and trim
+    sky_linear  + a constant loss from the trim node
     oriented    two nodes, solar split into what the glazing transmits (oriented, incidence-angle
                 transmittance) and what the body absorbs (oriented), linear exterior
     exterior    two nodes, + grey long-wave to sky and ground and convection h_n|dT|^(1/3) + h_v V
     envelope    three nodes (air / interior mass / outer envelope), the same exterior
     envelope_ghi the envelope rung fed horizontal irradiance only (does orientation matter?)
+    skin        four nodes: air / interior / opaque skin behind the felt / glazing
+    plant       the plant's three-node cabin (openev.physics.cabin) as gate G06 re-identifies it
 """
 
 from __future__ import annotations
@@ -27,7 +29,6 @@ import pandas as pd
 from ..physics import body, exterior
 from . import energyplus as ep
 
-SITE = {"latitude_deg": 39.74, "longitude_deg": -105.18, "altitude_m": 1829.0, "tz": "Etc/GMT+7"}  # the IDF's Site:Location
 SUBSTEPS = 6  # explicit Euler at 10 s inside each 1 min EnergyPlus step
 EMISSIVITY = 0.9  # thermal absorptance of every opaque material of the IDF (and ~0.84 for glass)
 H_NATURAL = 1.31  # W/m2K^(4/3): natural part of the outside convection (Walton 1983, EnergyPlus's TARP)
@@ -44,27 +45,15 @@ def surfaces() -> list[body.Surface]:
 
 
 def drivers(d: pd.DataFrame) -> dict[str, np.ndarray]:
-    """The exterior inputs of one stored day: ambient, sky temperature, wind, and per-step solar sums.
-
-    ``q_glaz_W`` is the solar power the glazing transmits per unit normal transmittance
-    (sum over windows of area x [beam x IAM(AOI) + diffuse x IAM(59 deg)]), ``q_body_W`` the
-    irradiance on the sunlit opaque surfaces times their area (absorptance 1), ``ghi_W_m2`` the
-    horizontal irradiance, ``a_sky_m2`` / ``a_gnd_m2`` / ``a_ext_m2`` the envelope's area seen by
-    the sky / the ground / exposed to outside air.
-    """
-    stamp = pd.Timestamp(2001, 1, 1, tz=SITE["tz"])
+    """:func:`openev.validation.energyplus.drivers` plus the envelope's areas seen by sky, ground and air,
+    split between glazing and opaque shell (for the ``skin`` rung) and the sun on the glass itself."""
+    drv = ep.drivers(d)
+    sun_zen = 90.0 - drv["sun_altitude_deg"]
+    stamp = pd.Timestamp(2001, 1, 1, tz=ep.SITE["tz"])
     times = pd.DatetimeIndex([stamp.replace(month=int(m), day=int(dd)) + pd.Timedelta(minutes=float(mi) - 0.5)
                               for m, dd, mi in zip(d.month, d.day, d.minute)])
-    sun = exterior.solar_position(times, SITE["latitude_deg"], SITE["longitude_deg"], SITE["altitude_m"])
+    sun = exterior.solar_position(times, ep.SITE["latitude_deg"], ep.SITE["longitude_deg"], ep.SITE["altitude_m"])
     dni, dhi = d.dni_W_m2.to_numpy(), d.dhi_W_m2.to_numpy()
-    cosz = np.cos(np.radians(sun["zenith"]))
-    ghi = np.where(sun["zenith"] < 90.0, dni * np.clip(cosz, 0.0, None), 0.0) + dhi
-    import pvlib
-
-    dni_extra = pvlib.irradiance.get_extra_radiation(times).to_numpy()
-    airmass = pvlib.atmosphere.get_relative_airmass(sun["zenith"])
-    q_glaz, q_body = body.solar_gains_W(sun["zenith"], sun["azimuth"], dni, ghi, dhi, ep.BODY, 1.0,
-                                        dni_extra_W_m2=dni_extra, airmass=airmass)
     q_glass_inc = np.zeros(len(d))  # irradiance x area on the glazing (what the glass itself absorbs a share of)
     a_sky = a_gnd = a_ext = 0.0
     part = {"Window": [0.0, 0.0], "opaque": [0.0, 0.0]}  # sky-equivalent and ground/air-equivalent areas
@@ -78,15 +67,13 @@ def drivers(d: pd.DataFrame) -> dict[str, np.ndarray]:
         part[s.kind][1] += s.area_m2 * (1.0 - f_sky * beta_sky)
         a_ext += s.area_m2
         if s.sunlit and s.kind == "Window":
-            poa = exterior.plane_of_array_W_m2(s.tilt_deg, s.azimuth_deg, sun["zenith"], sun["azimuth"], dni, ghi,
-                                               dhi, dni_extra_W_m2=dni_extra, airmass=airmass)
+            poa = exterior.plane_of_array_W_m2(s.tilt_deg, s.azimuth_deg, sun_zen, sun["azimuth"], dni,
+                                               drv["ghi_W_m2"], dhi)
             q_glass_inc += s.area_m2 * (poa["beam"] + poa["sky"] + poa["ground"])
-    return {"t_amb_K": d.t_amb_C.to_numpy() + 273.15, "t_sky_K": exterior.sky_temperature_K(d.ir_horiz_W_m2.to_numpy()),
-            "wind_m_s": d.wind_m_s.to_numpy(), "q_glaz_W": q_glaz, "q_body_W": q_body, "ghi_W_m2": ghi,
-            "sun_altitude_deg": 90.0 - sun["zenith"], "a_sky_m2": a_sky, "a_gnd_m2": a_gnd, "a_ext_m2": a_ext,
-            "q_glass_inc_W": q_glass_inc, "a_sky_glass_m2": part["Window"][0], "a_gnd_glass_m2": part["Window"][1],
-            "a_sky_opaque_m2": part["opaque"][0], "a_gnd_opaque_m2": part["opaque"][1],
-            "a_glass_m2": sum(part["Window"]), "a_opaque_m2": sum(part["opaque"])}
+    return drv | {"a_sky_m2": a_sky, "a_gnd_m2": a_gnd, "a_ext_m2": a_ext,
+                  "q_glass_inc_W": q_glass_inc, "a_sky_glass_m2": part["Window"][0], "a_gnd_glass_m2": part["Window"][1],
+                  "a_sky_opaque_m2": part["opaque"][0], "a_gnd_opaque_m2": part["opaque"][1],
+                  "a_glass_m2": sum(part["Window"]), "a_opaque_m2": sum(part["opaque"])}
 
 
 G_INF_W_K = 0.0  # set from the IDF's infiltration at import (below)
@@ -105,7 +92,7 @@ def simulate(rung: str, theta: dict, d: pd.DataFrame, drv: dict) -> np.ndarray:
     dt = ep.DT_S / SUBSTEPS
     t_amb, t_sky, wind = drv["t_amb_K"], drv["t_sky_K"], drv["wind_m_s"]
     g_inf = _g_inf()
-    solar_in = theta["tau"] * (drv["q_glaz_W"] if rung != "envelope_ghi" else theta["aperture_m2"] * drv["ghi_W_m2"])
+    solar_in = theta.get("tau", 1.0) * (drv["q_glaz_W"] if rung != "envelope_ghi" else theta["aperture_m2"] * drv["ghi_W_m2"])
     solar_body = theta.get("alpha", 0.0) * (drv["q_body_W"] if rung != "envelope_ghi" else
                                             drv["a_ext_m2"] * 0.5 * drv["ghi_W_m2"])
     ta = d.t_zone_C.iloc[0] + 273.15
@@ -114,10 +101,17 @@ def simulate(rung: str, theta: dict, d: pd.DataFrame, drv: dict) -> np.ndarray:
     out = np.empty(n)
     out[0] = ta - 273.15
     beta = theta["beta"]
+    if rung in ("two_node", "sky_linear"):
+        solar_in = theta["aperture_m2"] * drv["ghi_W_m2"]
     for k in range(1, n):  # EnergyPlus reports at the end of each step: hold step k's inputs over it
         tamb, tsky, v, qs, qb, qg = t_amb[k], t_sky[k], wind[k], solar_in[k], solar_body[k], glass_abs[k]
         for _ in range(SUBSTEPS):
-            if rung in ("oriented", "exterior"):
+            if rung in ("two_node", "sky_linear"):  # the earlier plant: trim and air both lose to ambient
+                q_air = (1 - beta) * qs + theta["h_at"] * (te - ta) + (g_inf + theta["ua_air"]) * (tamb - ta)
+                q_env = beta * qs + theta["h_at"] * (ta - te) + theta["ua_trim"] * (tamb - te) - theta.get("q_sky", 0.0)
+                ta += dt * q_air / theta["c_air"]
+                te += dt * q_env / theta["c_trim"]
+            elif rung in ("oriented", "exterior"):
                 q_air = (1 - beta) * qs + theta["h_at"] * (te - ta) + (g_inf + theta["ua_air"]) * (tamb - ta)
                 q_env = beta * qs + qb + theta["h_at"] * (ta - te)
                 if rung == "oriented":
@@ -165,6 +159,9 @@ def simulate(rung: str, theta: dict, d: pd.DataFrame, drv: dict) -> np.ndarray:
 C_AIR_ZONE = (ep.L_M * ep.H_M - 0.5 * ep.RAKE_M * (ep.H_M - ep.BELT_M)) * ep.W_M * RHO_AIR_GOLDEN * CP_AIR
 C_AIR = (0.8 * C_AIR_ZONE, 10.0 * C_AIR_ZONE, C_AIR_ZONE)
 BOUNDS = {
+    "two_node": {"aperture_m2": (0.1, 3.0, 1.0), "beta": (0.0, 1.0, 0.8), "h_at": (10.0, 300.0, 50.0),
+                 "ua_air": (0.0, 150.0, 40.0), "ua_trim": (5.0, 150.0, 20.0), "c_trim": (2.0e4, 3.0e5, 8.0e4),
+                 "c_air": C_AIR},
     "oriented": {"tau": (0.3, 0.85, 0.5), "alpha": (0.3, 0.95, 0.6), "beta": (0.3, 1.0, 0.7), "h_at": (5.0, 300.0, 50.0),
                  "ua_air": (0.0, 60.0, 5.0), "ua_env": (10.0, 400.0, 80.0), "c_env": (2.0e4, 5.0e5, 1.0e5),
                  "c_air": C_AIR},
@@ -174,13 +171,14 @@ BOUNDS = {
                  "h_ae": (2.0, 300.0, 30.0), "g_ie": (0.0, 300.0, 40.0), "h_v": (0.5, 8.0, 3.0),
                  "c_int": (1.0e4, 3.0e5, 5.0e4), "c_env": (1.0e4, 3.0e5, 4.0e4), "c_air": C_AIR},
 }
+BOUNDS["sky_linear"] = BOUNDS["two_node"] | {"q_sky": (0.0, 2000.0, 50.0)}
 BOUNDS["envelope_ghi"] = BOUNDS["envelope"] | {"aperture_m2": (0.1, 3.0, 1.0)}
 # the felt's conductance: 8.4 m2 of opaque shell over 0.25 m2K/W (10 mm at 0.04 W/mK) ~ 34 W/K, and film
 BOUNDS["skin"] = {"tau": (0.3, 0.85, 0.45), "alpha": (0.3, 0.95, 0.6), "beta": (0.3, 1.0, 0.8), "a_glass": (0.02, 0.3, 0.1),
                   "h_ai": (5.0, 300.0, 40.0), "h_ag": (2.0, 100.0, 8.0), "g_ig": (2.0, 100.0, 10.0),
                   "g_felt": (10.0, 100.0, 30.0), "h_v": (0.5, 8.0, 3.0), "c_int": (2.0e4, 3.0e5, 9.0e4),
                   "c_env": (1.0e4, 1.0e5, 3.0e4), "c_air": C_AIR}
-RUNGS = ("plant", "sky_linear", "oriented", "exterior", "envelope", "envelope_ghi", "skin")
+RUNGS = ("two_node", "sky_linear", "oriented", "exterior", "envelope", "envelope_ghi", "skin")
 
 
 # the glazing's solar transmittance at normal incidence from the IDF's simple glazing (U 5.6, SHGC 0.55)
@@ -217,22 +215,14 @@ def fit(rung: str, d1: pd.DataFrame, d2: pd.DataFrame, fixed: dict | None = None
 
 def ladder(df: pd.DataFrame | None = None) -> pd.DataFrame:
     """Every rung of :data:`RUNGS` fitted on the identification day and scored on both days."""
-    from ..params import PlantParams
-
     df = ep.load_outputs() if df is None else df
     d1, d2 = ep.day(df, ep.ID_DAY), ep.day(df, ep.VAL_DAY)
-    cab = PlantParams().cabin
-    rows = []
-    reid = ep.reidentify(d1, cab)
-    rows.append({"rung": "plant", "id_day": ep.rmse_day(d1, reid["cabin"]), "val_day": ep.rmse_day(d2, reid["cabin"]),
-                 "n_params": len(ep.REID_FIELDS), "at_bound": [k for k in ep.REID_FIELDS
-                                                                if min(reid["values"][k] - reid["lower"][k],
-                                                                       reid["upper"][k] - reid["values"][k])
-                                                                <= 1e-6 * max(abs(reid["upper"][k]), 1.0)],
-                 "theta": reid["values"]})
-    b = ep.structural_bound(d1, d2, cab)["ghi"]
-    rows.append({"rung": "sky_linear", "id_day": b["id_day"], "val_day": b["val_day"], "n_params": len(b["values"]),
-                 "at_bound": b["at_bound"], "theta": b["values"]})
+    rows = [fit(rung, d1, d2) for rung in RUNGS[:2]]
     for rung in RUNGS[2:]:  # the glazing's transmittance is the glass's (TAU_GLAZING), not fitted, on the oriented rungs
         rows.append(fit(rung, d1, d2, fixed={"tau": TAU_GLAZING} if rung != "envelope_ghi" else None))
+    r = ep.compare(df)  # the plant's three-node cabin (openev.physics.cabin), re-identified as gate G06 does
+    v, lo, hi = r["reid"]["values"], r["reid"]["lower"], r["reid"]["upper"]
+    rows.append({"rung": "plant", "id_day": r["reidentified"]["id_day"], "val_day": r["reidentified"]["val_day"],
+                 "n_params": len(v), "at_bound": [k for k in v if min(v[k] - lo[k], hi[k] - v[k]) <= 1e-3 * (hi[k] - lo[k])],
+                 "theta": v, "fixed": []})
     return pd.DataFrame(rows)

@@ -1,4 +1,4 @@
-"""EnergyPlus 25.2.0 cross-check of the two-node cabin (free-floating hot soak).
+"""EnergyPlus 25.2.0 cross-check of the plant's three-node cabin (free-floating hot soak).
 
 A car-sized single zone: a 1.9 m x 1.4 m x 1.0 m cabin whose front is a vertical dash panel up
 to the belt line (0.45 m) and above it a windshield raked 60 degrees from vertical (a passenger
@@ -183,7 +183,10 @@ def load_outputs(path: Path = OUTPUTS) -> pd.DataFrame:
 
 # --------------------------------------------------------------------------- comparison
 DT_S = 60.0
-REID_FIELDS = ("solar_aperture_m2", "ua_W_K", "ua_trim_W_K", "c_trim_J_K", "beta_trim")
+# the plant's cabin parameters re-identified on the identification day (the envelope's geometry,
+# absorptance and the glass's transmittance are the IDF's, BodyParams; infiltration is the IDF's)
+REID_FIELDS = ("c_air_J_K", "c_trim_J_K", "c_env_J_K", "h_at_W_K", "h_ae_W_K", "h_ie_W_K", "h_forced_W_m2K_per_m_s", "beta_trim")
+RHO_AIR_SITE = 1.0  # kg/m3: Golden (1829 m) at ~25 degC, what turns the IDF's volumetric infiltration into mass
 
 
 def day(df: pd.DataFrame, month_day: tuple[int, int]) -> pd.DataFrame:
@@ -194,46 +197,97 @@ def day(df: pd.DataFrame, month_day: tuple[int, int]) -> pd.DataFrame:
     return df.iloc[i[0] - 1: i[-1] + 1].reset_index(drop=True)
 
 
-def ghi(d: pd.DataFrame) -> np.ndarray:
-    """Global horizontal irradiance from EnergyPlus's direct-normal and diffuse outputs [W/m2]."""
-    return d.dni_W_m2.to_numpy() * np.sin(np.radians(d.sun_altitude_deg.clip(lower=0).to_numpy())) + d.dhi_W_m2.to_numpy()
+SITE = {"latitude_deg": 39.74, "longitude_deg": -105.18, "altitude_m": 1829.0, "tz": "Etc/GMT+7"}  # the IDF's Site:Location
 
 
-def two_node(d: pd.DataFrame, cab: CabinParams, q_sol_W: np.ndarray | None = None, q_sky_W: float = 0.0) -> np.ndarray:
-    """The plant's passive two-node cabin on one day (exact zero-order hold per minute) [degC].
+def drivers(d: pd.DataFrame, bp: BodyParams = BODY) -> dict[str, np.ndarray]:
+    """The exterior a car parked at the IDF's site sees on one stored day, from the weather alone.
 
-    Starts with air and trim at EnergyPlus's zone air and mean radiant temperature.  The
-    solar heat is ``solar_aperture_m2 x GHI`` as in the plant unless ``q_sol_W`` is given;
-    ``q_sky_W`` is a constant loss from the trim node (not in the plant: the diagnostic of
-    :func:`structural_bound`)."""
+    EnergyPlus's own 1 min interpolation of the TMY3 values (its ``Site`` outputs): dry-bulb, sky
+    temperature from the horizontal infrared, wind, and the sun on the car's oriented surfaces
+    (:func:`openev.physics.body.solar_gains_W`, Perez diffuse as EnergyPlus, at mid-step):
+    ``q_glaz_W`` what the glazing transmits per unit normal transmittance, ``q_body_W`` the
+    irradiance times area on the sunlit opaque surfaces; ``ghi_W_m2`` the horizontal irradiance.
+    """
+    import pvlib
+
+    from ..physics import exterior
+
+    stamp = pd.Timestamp(2001, 1, 1, tz=SITE["tz"])
+    times = pd.DatetimeIndex([stamp.replace(month=int(m), day=int(dd)) + pd.Timedelta(minutes=float(mi) - 0.5)
+                              for m, dd, mi in zip(d.month, d.day, d.minute)])
+    sun = exterior.solar_position(times, SITE["latitude_deg"], SITE["longitude_deg"], SITE["altitude_m"])
+    dni, dhi = d.dni_W_m2.to_numpy(), d.dhi_W_m2.to_numpy()
+    cosz = np.cos(np.radians(sun["zenith"]))
+    ghi_ = np.where(sun["zenith"] < 90.0, dni * np.clip(cosz, 0.0, None), 0.0) + dhi
+    dni_extra = pvlib.irradiance.get_extra_radiation(times).to_numpy()
+    airmass = pvlib.atmosphere.get_relative_airmass(sun["zenith"])
+    q_glaz, q_body = body.solar_gains_W(sun["zenith"], sun["azimuth"], dni, ghi_, dhi, bp, 1.0,
+                                        dni_extra_W_m2=dni_extra, airmass=airmass)
+    return {"t_amb_K": d.t_amb_C.to_numpy() + 273.15, "t_sky_K": exterior.sky_temperature_K(d.ir_horiz_W_m2.to_numpy()),
+            "wind_m_s": d.wind_m_s.to_numpy(), "q_glaz_W": q_glaz, "q_body_W": q_body, "ghi_W_m2": ghi_,
+            "sun_altitude_deg": 90.0 - sun["zenith"]}
+
+
+def infiltration_W_K(cab: CabinParams) -> float:
+    """The IDF's infiltration as a conductance at the site's air density [W/K]."""
+    return cab.m_inf_kg_s / cab.rho_air_kg_m3 * RHO_AIR_SITE * cab.cp_air_J_kgK
+
+
+def _passive_rate_K_s(x: np.ndarray, k: int, drv: dict, cab: CabinParams, bp: BodyParams, g_inf: float) -> np.ndarray:
+    """dT/dt of the plant's passive cabin (air, interior, envelope) at minute ``k``'s inputs [K/s]."""
+    ta, tt, te = x
+    t_amb = drv["t_amb_K"][k]
+    q_tr = bp.tau_glazing * drv["q_glaz_W"][k]
+    q_ext = cabin.envelope_exterior_W(te, t_amb, drv["t_sky_K"][k], drv["wind_m_s"][k], cab, bp)
+    return np.array([cabin.air_heat_W(ta, tt, te, t_amb, 0.0, 0.0, 0.0, q_tr, g_inf, cab) / cab.c_air_J_K,
+                     cabin.trim_heat_W(ta, tt, te, q_tr, cab) / cab.c_trim_J_K,
+                     cabin.envelope_heat_W(ta, tt, te, cabin.body_absorbed_W(drv["q_body_W"][k], bp), q_ext, cab)
+                     / cab.c_env_J_K])
+
+
+def plant_cabin(d: pd.DataFrame, cab: CabinParams, drv: dict | None = None, bp: BodyParams = BODY) -> np.ndarray:
+    """The plant's passive three-node cabin (:mod:`openev.physics.cabin`) on one stored day [degC].
+
+    Driven by the weather alone (:func:`drivers`), starting with air at EnergyPlus's zone air
+    and interior and envelope at its mean radiant temperature.  Each 1 min step (EnergyPlus
+    reports at the end of a step, so step ``k``'s inputs are held over it) is one exponential
+    Rosenbrock-Euler step of the plant's balances, ``x+ = x + phi1(J h) h f(x)`` with the
+    Jacobian ``J`` by central differences: exact for the linear couplings, second order in the
+    exterior's radiation and convection, and stable for any capacity the bounds allow.
+    """
     from scipy.linalg import expm
 
-    a, b_plant = cabin.linear_system(cab)  # the plant's passive balances as matrices
-    b = np.column_stack([b_plant, [0.0, -1.0 / cab.c_trim_J_K]])  # + the diagnostic sky loss from the trim
-    m = np.zeros((5, 5))
-    m[:2, :2], m[:2, 2:] = a, b
-    e = expm(m * DT_S)
-    phi, gam = e[:2, :2], e[:2, 2:]
-    t_amb = d.t_amb_C.to_numpy()
-    q_sol = cab.solar_aperture_m2 * ghi(d) if q_sol_W is None else np.asarray(q_sol_W, dtype=float)
-    x = np.array([d.t_zone_C.iloc[0], d.t_mrt_C.iloc[0]])
+    drv = drivers(d, bp) if drv is None else drv
+    g_inf = infiltration_W_K(cab)
+    x = np.array([d.t_zone_C.iloc[0], d.t_mrt_C.iloc[0], d.t_mrt_C.iloc[0]]) + 273.15
     out = np.empty(len(d))
-    out[0] = x[0]
-    for k in range(1, len(d)):  # EnergyPlus reports at the end of each step: hold step k's inputs over it
-        x = phi @ x + gam @ np.array([t_amb[k], q_sol[k], q_sky_W])
-        out[k] = x[0]
+    out[0] = x[0] - 273.15
+    m = np.zeros((4, 4))
+    eps = 1e-3
+    for k in range(1, len(d)):
+        f = _passive_rate_K_s(x, k, drv, cab, bp, g_inf)
+        for i in range(3):
+            e = np.zeros(3)
+            e[i] = eps
+            m[:3, i] = (_passive_rate_K_s(x + e, k, drv, cab, bp, g_inf)
+                        - _passive_rate_K_s(x - e, k, drv, cab, bp, g_inf)) / (2 * eps)
+        m[:3, 3] = f
+        x = x + expm(m * DT_S)[:3, 3]
+        out[k] = x[0] - 273.15
     return out
 
 
-def rmse_day(d: pd.DataFrame, cab: CabinParams) -> float:
-    """RMSE of the passive two-node cabin against EnergyPlus's zone air on one day [K]."""
-    return float(np.sqrt(np.mean((two_node(d, cab)[1:] - d.t_zone_C.to_numpy()[1:]) ** 2)))
+def rmse_day(d: pd.DataFrame, cab: CabinParams, drv: dict | None = None) -> float:
+    """RMSE of the plant's passive cabin against EnergyPlus's zone air on one day [K]."""
+    return float(np.sqrt(np.mean((plant_cabin(d, cab, drv)[1:] - d.t_zone_C.to_numpy()[1:]) ** 2)))
 
 
-def reidentify(d: pd.DataFrame, cab: CabinParams) -> dict:
+def reidentify(d: pd.DataFrame, cab: CabinParams, drv: dict | None = None) -> dict:
     """Least-squares re-identification of :data:`REID_FIELDS` on day ``d`` within their bounds."""
     from scipy.optimize import least_squares
 
+    drv = drivers(d) if drv is None else drv
     meta = {f.name: f.metadata["bounds"] for f in dataclasses.fields(CabinParams)}
     lo = np.array([meta[k][0] for k in REID_FIELDS])
     hi = np.array([meta[k][1] for k in REID_FIELDS])
@@ -241,66 +295,24 @@ def reidentify(d: pd.DataFrame, cab: CabinParams) -> dict:
     y = d.t_zone_C.to_numpy()[1:]
 
     def res(v):
-        return two_node(d, dataclasses.replace(cab, **dict(zip(REID_FIELDS, map(float, v)))))[1:] - y
+        return plant_cabin(d, dataclasses.replace(cab, **dict(zip(REID_FIELDS, map(float, v)))), drv)[1:] - y
 
-    sol = least_squares(res, np.clip(x0, lo, hi), bounds=(lo, hi), x_scale=np.abs(x0), xtol=1e-10, ftol=1e-12)
+    sol = least_squares(res, np.clip(x0, lo, hi), bounds=(lo, hi), x_scale=np.abs(x0), xtol=1e-8, ftol=1e-10)
     return {"values": dict(zip(REID_FIELDS, sol.x.tolist())), "lower": dict(zip(REID_FIELDS, lo.tolist())),
-            "upper": dict(zip(REID_FIELDS, hi.tolist())), "cabin": dataclasses.replace(
+            "upper": dict(zip(REID_FIELDS, hi.tolist())), "nfev": int(sol.nfev), "cabin": dataclasses.replace(
                 cab, **dict(zip(REID_FIELDS, map(float, sol.x))))}
 
 
-# what the two-node structure can reach at best: every thermal parameter free within its bounds,
-# plus a constant sky loss from the trim node; solar as the plant sees it (aperture x GHI) or,
-# beyond what the plant is given, as EnergyPlus's transmitted solar times a free gain (the
-# opaque shell's absorbed sun on top of what the glazing transmits)
-BOUND_FIELDS = ("solar_aperture_m2", "ua_W_K", "ua_trim_W_K", "c_trim_J_K", "beta_trim", "h_at_W_K", "c_air_J_K")
-SKY_LOSS_BOUNDS_W = (0.0, 2000.0)
-TRANSMITTED_GAIN_BOUNDS = (0.5, 10.0)
-
-
-def structural_bound(d1: pd.DataFrame, d2: pd.DataFrame, cab: CabinParams) -> dict:
-    """RMSE on both days of the two-node structure fitted on ``d1`` with :data:`BOUND_FIELDS`
-    and a sky loss free, for the plant's solar input (``"ghi"``) and EnergyPlus's transmitted
-    solar (``"transmitted"``).  A diagnostic of the model structure, not a plant setting."""
-    from scipy.optimize import least_squares
-
-    meta = {f.name: f.metadata["bounds"] for f in dataclasses.fields(CabinParams)}
-    out = {}
-    for source in ("ghi", "transmitted"):
-        fields = BOUND_FIELDS if source == "ghi" else BOUND_FIELDS[1:]
-        lo = [meta[k][0] for k in fields] + [SKY_LOSS_BOUNDS_W[0]]
-        hi = [meta[k][1] for k in fields] + [SKY_LOSS_BOUNDS_W[1]]
-        x0 = [getattr(cab, k) for k in fields] + [50.0]
-        if source == "transmitted":
-            lo, hi, x0 = [TRANSMITTED_GAIN_BOUNDS[0]] + lo, [TRANSMITTED_GAIN_BOUNDS[1]] + hi, [1.0] + x0
-
-        def model(v, d, source=source, fields=fields):
-            if source == "ghi":
-                c, q = dataclasses.replace(cab, **dict(zip(fields, map(float, v[:-1])))), None
-            else:
-                c = dataclasses.replace(cab, **dict(zip(fields, map(float, v[1:-1]))))
-                q = v[0] * d.q_transmitted_W.to_numpy()
-            return two_node(d, c, q_sol_W=q, q_sky_W=float(v[-1]))
-
-        x0 = np.clip(x0, lo, hi)
-        sol = least_squares(lambda v: model(v, d1)[1:] - d1.t_zone_C.to_numpy()[1:], x0, bounds=(lo, hi),
-                            x_scale=np.abs(x0) + 1.0)
-        rm = [float(np.sqrt(np.mean((model(sol.x, d)[1:] - d.t_zone_C.to_numpy()[1:]) ** 2))) for d in (d1, d2)]
-        names = (("transmitted_gain",) if source == "transmitted" else ()) + fields + ("q_sky_W",)
-        at_bound = [n for n, v, a, b in zip(names, sol.x, lo, hi) if min(v - a, b - v) <= 1e-6 * max(abs(b), 1.0)]
-        out[source] = {"id_day": rm[0], "val_day": rm[1], "values": dict(zip(names, sol.x.tolist())), "at_bound": at_bound}
-    return out
-
-
 def compare(df: pd.DataFrame | None = None, p: PlantParams | None = None) -> dict:
-    """RMSE of the two-node cabin against EnergyPlus on both days, as-is and re-identified on the first."""
+    """RMSE of the plant's cabin against EnergyPlus on both days, as-is and re-identified on the first."""
     df = load_outputs() if df is None else df
     cab = (p or PlantParams()).cabin
     d1, d2 = day(df, ID_DAY), day(df, VAL_DAY)
-    reid = reidentify(d1, cab)
-    return {"as_is": {"id_day": rmse_day(d1, cab), "val_day": rmse_day(d2, cab)},
-            "reidentified": {"id_day": rmse_day(d1, reid["cabin"]), "val_day": rmse_day(d2, reid["cabin"])},
-            "reid": reid, "days": (d1, d2)}
+    drv1, drv2 = drivers(d1), drivers(d2)
+    reid = reidentify(d1, cab, drv1)
+    return {"as_is": {"id_day": rmse_day(d1, cab, drv1), "val_day": rmse_day(d2, cab, drv2)},
+            "reidentified": {"id_day": rmse_day(d1, reid["cabin"], drv1), "val_day": rmse_day(d2, reid["cabin"], drv2)},
+            "reid": reid, "days": (d1, d2), "drivers": (drv1, drv2)}
 
 
 def main() -> None:  # `make energyplus`
