@@ -16,8 +16,9 @@ wrong), so a new scenario needs no code.  The format::
     [weather]                            # either fixed conditions ...
     t_amb_C = 35.0
     i_sol_W_m2 = 850.0
-    # ... or a window of a TMY3 year: a bundled site or the path of any EPW file
-    # site = "tampa" | "weather/my_city.epw";  month = 7;  day = 15;  start_hour = 15.0
+    # ... or a window of a TMY3 year: a bundled site, the path of any EPW or TMY3 CSV file, or a
+    # file an installed package ships
+    # site = "tampa" | "weather/my_city.epw" | "package:pvlib/data/723170TYA.CSV";  month = 7; ...
 
     [initial]                            # soc, t_batt_C, t_air_C, t_trim_C, co2_ppm, t_env_C (optional)
     [cabin]                              # n_occ, t_set_C, met, clo, rh_pct (optional, 40)
@@ -262,7 +263,9 @@ def _table(path: Path, raw: dict, section: str, spec: dict, optional=()) -> dict
 
 def _resolve(path: Path, name: str) -> str:
     """A bundled name stays a name; anything that looks like a file is resolved against the scenario's folder."""
-    if "/" in name or "\\" in name or name.endswith((".csv", ".epw")):
+    if name.startswith("package:"):  # a file an installed package ships
+        return name
+    if "/" in name or "\\" in name or name.lower().endswith((".csv", ".epw")):
         p = (path.parent / name).resolve()
         if not p.is_file():
             raise ScenarioFileError(f"{path}: {name!r} is not a file ({p})")
@@ -310,11 +313,11 @@ def from_file(path) -> Scenario:
         w = _table(path, raw, "weather", _TMY)
         site = w["site"]
         if not isinstance(site, str):
-            raise ScenarioFileError(f"{path}: field 'weather.site' must be a site name or an EPW path")
+            raise ScenarioFileError(f"{path}: field 'weather.site' must be a site name or a weather file's path")
         site = _resolve(path, site)
-        if "/" not in site and site not in data.WEATHER_SITES:
+        if "/" not in site and not site.startswith("package:") and site not in data.WEATHER_SITES:
             raise ScenarioFileError(f"{path}: field 'weather.site': unknown site {site!r} "
-                                    f"(bundled: {sorted(data.WEATHER_SITES)}, or the path of an EPW file)")
+                                    f"(bundled: {sorted(data.WEATHER_SITES)}, or the path of an EPW or TMY3 CSV file)")
         weather = TMYWeather(site, _number(path, "weather.month", w["month"], _TMY["month"], integer=True),
                              _number(path, "weather.day", w["day"], _TMY["day"], integer=True),
                              float(_number(path, "weather.start_hour", w["start_hour"], _TMY["start_hour"])))
@@ -382,11 +385,11 @@ def definition_digest(spec: str) -> str:
     edited in place, is rerun rather than served from the cache."""
     sc = get(spec)
     blob = json.dumps(asdict(sc), sort_keys=True, default=repr)
-    files = [c for c in sc.cycles if "/" in c]
-    if isinstance(sc.weather, TMYWeather) and "/" in sc.weather.site:
-        files.append(sc.weather.site)
+    files = [Path(c) for c in sc.cycles if "/" in c]
+    if isinstance(sc.weather, TMYWeather) and ("/" in sc.weather.site or sc.weather.site.startswith("package:")):
+        files.append(data.epw_path(sc.weather.site))
     for f in files:
-        blob += "|" + hashlib.sha256(Path(f).read_bytes()).hexdigest()
+        blob += "|" + hashlib.sha256(f.read_bytes()).hexdigest()
     return hashlib.sha256(blob.encode()).hexdigest()
 
 

@@ -14,6 +14,8 @@ S_PER_H = 3600.0  # seconds per hour
 # molar gas constant [J/(mol K)]: exact since the 2019 SI redefinition (CODATA 2018); a defining
 # constant, not a parameter, so it has no bounds to vary within (the FMU's header is generated from it)
 R_GAS_J_MOL_K = 8.314462618
+# Stefan-Boltzmann constant [W/(m2 K4)] (CODATA 2018; exact from the defining constants)
+SIGMA_W_M2K4 = 5.670374419e-8
 
 
 def c_to_k(t_c):

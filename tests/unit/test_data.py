@@ -91,3 +91,24 @@ def test_bmw_ids_and_overview():
     assert len(ov) == 70 and set(ov.season) == {"summer", "winter"}
     with pytest.raises(ValueError, match="unknown BMW i3 trip"):
         data.load_bmw_trip("TripC01")
+
+
+def test_sky_model_reproduces_the_epw_infrared():
+    """EnergyPlus's weather converter wrote the EPW's horizontal infrared from the same sky model:
+    recomputed from the file's dry-bulb, dew point and opaque cover it agrees to the file's rounding."""
+    raw, _ = data._read_epw("golden")
+    ir = data.horizontal_infrared_W_m2(raw.temp_air + 273.15, raw.temp_dew + 273.15, raw.opaque_sky_cover)
+    assert np.abs(ir - raw.ghi_infrared).max() < 1.0
+
+
+def test_tmy3_csv_by_package_path_reads_like_an_epw():
+    site = "package:pvlib/data/723170TYA.CSV"  # Greensboro, NC: a TMY3 year pvlib ships
+    w = data.load_epw(site)
+    assert list(w.columns) == list(data.load_epw("golden").columns) and len(w) == 8760
+    assert w.hour.min() == 1 and w.hour.max() == 24 and (w.time_s.diff().dropna() == 3600.0).all()
+    assert 9.0e4 < w.p_Pa.mean() < 1.05e5  # mbar converted to Pa
+    loc = data.epw_site(site)
+    assert loc["tz_hours"] == -5.0 and abs(loc["latitude"] - 36.1) < 0.01 and "GREENSBORO" in loc["city"]
+    assert (w.ir_horiz_W_m2 > 150).all() and (w.ir_horiz_W_m2 < 500).all()
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        data.load_epw("package:pvlib/data/no_such_year.csv")

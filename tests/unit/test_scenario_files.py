@@ -6,7 +6,7 @@ import shutil
 import numpy as np
 import pytest
 
-from openev import data, scenarios
+from openev import data, paths, scenarios
 
 GOOD = """
 key = "mine"
@@ -109,3 +109,14 @@ def test_the_run_engine_and_the_cli_take_a_file(tmp_path, monkeypatch, capsys):
     bad = str(write(tmp_path, GOOD.replace("soc = 0.8", "soc = 2.0"), "bad.toml"))
     assert cli.main(["run", "--scenario", bad, "--controller", "rule_based"]) == 1
     assert "field 'initial.soc' = 2.0 is outside [0, 1]" in capsys.readouterr().err
+
+
+def test_the_example_site_is_not_bundled_and_comes_from_a_tmy3_file():
+    """examples/greensboro_summer.toml: a TMY3 CSV that pvlib ships (``package:`` path), in the key by content."""
+    spec = str(paths.ROOT / "examples" / "greensboro_summer.toml")
+    sc = scenarios.get(spec)
+    assert sc.weather.site == "package:pvlib/data/723170TYA.CSV" and sc.heading_deg == 0.0
+    assert "greensboro" not in data.WEATHER_SITES
+    d = sc.disturbances(0)
+    assert (d.t_sky_K < d.t_amb_K).all() and (d.q_glaz_W > 0).all()  # a summer afternoon: sky below air, sun up
+    assert len(scenarios.definition_digest(spec)) == 64

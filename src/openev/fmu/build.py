@@ -32,8 +32,7 @@ from xml.sax.saxutils import escape
 
 from .. import paths
 from ..params import PlantParams
-from ..physics.exterior import SIGMA_W_M2K4
-from ..units import R_GAS_J_MOL_K
+from ..units import R_GAS_J_MOL_K, SIGMA_W_M2K4
 from ..validation import cabin_reference as rc
 from ..vocabulary import DISTURBANCE_RANGE, DISTURBANCES, INPUTS, STATE_RANGE, STATES
 
@@ -215,7 +214,7 @@ def header(vars_: list[Var]) -> str:
              "#ifndef OPENEV_VARS_H", "#define OPENEV_VARS_H", f"#define N_VARS {len(vars_)}",
              f"#define N_LAYERS {N_LAYERS}", f'#define MODEL_GUID "{guid(vars_)}"',
              f"#define R_GAS_J_MOL_K {R_GAS_J_MOL_K!r}  /* openev.units */",
-             f"#define SIGMA_W_M2K4 {SIGMA_W_M2K4!r}  /* openev.physics.exterior */",
+             f"#define SIGMA_W_M2K4 {SIGMA_W_M2K4!r}  /* openev.units */",
              f"#define SURFACE_VARS {SURFACE_VARS}"]
     lines += [f"#define {_c_name(v.name)} {i}" for i, v in enumerate(vars_)]
     lines.append("static const double VAR_START[N_VARS] = {")

@@ -29,7 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-SIGMA_W_M2K4 = 5.670374419e-8  # Stefan-Boltzmann constant (CODATA 2018)
+from ..units import SIGMA_W_M2K4  # Stefan-Boltzmann (CODATA 2018)
+
 DIFFUSE_AOI_DEG = 59.0  # equivalent incidence angle of isotropic diffuse light (brandemuehl1980)
 
 
