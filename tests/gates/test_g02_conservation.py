@@ -1,5 +1,6 @@
 """G02 conservation: the plant closes its energy, charge (SOC) and CO2 balances each step to
-round-off (relative 1e-9) in the discrete scheme, and no admissible input gives NaN/inf."""
+round-off (relative 1e-9) in the discrete scheme (the cabin's with the envelope's storage and its
+exchange with sky, ground and outside air), and no admissible input gives NaN/inf."""
 
 import numpy as np
 
@@ -12,15 +13,19 @@ N_FUZZ = 20_000
 
 
 def _fuzz(rng, n):
-    lo = np.array([0.05, 233.15, 233.15, 233.15, 233.15, 350.0])
-    hi = np.array([0.95, 343.15, 343.15, 353.15, 363.15, 8000.0])
-    x = rng.uniform(lo, hi, (n, 6))
+    lo = np.array([0.05, 233.15, 233.15, 233.15, 233.15, 350.0, 233.15])
+    hi = np.array([0.95, 343.15, 343.15, 353.15, 363.15, 8000.0, 363.15])
+    x = rng.uniform(lo, hi, (n, len(vocabulary.STATES)))
     u = rng.uniform(0.0, 1.0, (n, 5))
     # a quarter of the commands sit exactly on the bounds of [0, 1]
     edge = rng.random((n, 5)) < 0.25
     u[edge] = rng.integers(0, 2, edge.sum())
-    d = np.column_stack([rng.uniform(-60e3, 150e3, n), rng.uniform(243.15, 323.15, n),  # -30..50 degC
-                         rng.uniform(0.0, 1200.0, n), rng.integers(0, 5, n).astype(float)])
+    t_amb = rng.uniform(243.15, 323.15, n)  # -30..50 degC
+    d = np.column_stack([rng.uniform(-60e3, 150e3, n), t_amb, rng.uniform(0.0, 1200.0, n),
+                         rng.integers(0, 5, n).astype(float),
+                         t_amb - rng.uniform(0.0, 40.0, n),  # a sky up to 40 K colder than the air
+                         rng.uniform(0.0, 1500.0, n), rng.uniform(0.0, 8000.0, n),  # sun through glazing, on body
+                         rng.uniform(0.0, 40.0, n)])  # air speed over the body
     return x, u, d
 
 
