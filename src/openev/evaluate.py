@@ -211,6 +211,8 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
 
 
 RUNS_FILE = "runs_yours.jsonl"
+# the magnitudes printed beside the gains (a gain is only as meaningful as what it is a share of)
+MAGNITUDES = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct", "wh_per_km", "violation_s")
 
 
 def _finished(out: Path, version: str, plant_kind: str) -> dict:
@@ -234,9 +236,15 @@ def main(args) -> int:
                    decision_timeout_s=args.decision_timeout)
     res["kpis"].to_csv(out / "kpis.csv", index=False)
     res["table"].to_csv(out / "gains.csv", index=False)
+    short = lambda k: Path(k).name if scenarios.is_file_spec(k) else k  # noqa: E731  (a file's name, not its path)
+    with pd.option_context("display.float_format", "{:.3g}".format, "display.width", 160):
+        print("\nmean KPIs over the seeds (energy kWh, PMV RMS, CO2 ppm, gradient K, infection %, Wh/km, s)")
+        mag = res["kpis"].assign(scenario=res["kpis"].scenario.map(short))
+        print(mag.groupby(["scenario", "controller"], sort=False)[list(MAGNITUDES)].mean().reset_index()
+              .to_string(index=False))
     with pd.option_context("display.float_format", "{:.1f}".format, "display.width", 160):
         print("\nmean gain over the rule-based controller [%] (positive = better)")
-        print(res["table"].to_string(index=False))
+        print(res["table"].assign(scenario=res["table"].scenario.map(short)).to_string(index=False))
     if res["stats"] is not None:
         res["stats"].to_csv(out / "stats.csv", index=False)
         s = res["stats"]
