@@ -1,0 +1,81 @@
+"""Moist air: saturation pressure, humidity ratio, dew point, enthalpy (ASHRAE Fundamentals, ch. 1).
+
+One function per relation (floats or arrays of any shape; temperatures in kelvin, pressures in Pa)::
+
+    ln p_ws = C1/T + C2 + C3 T + C4 T^2 + C5 T^3 + C6 T^4 + C7 ln T     (ice, T < 273.15 K)
+    ln p_ws = C8/T + C9 + C10 T + C11 T^2 + C12 T^3 + C13 ln T           (liquid water)
+                                                                     saturation_pressure_Pa()
+    W   = 0.621945 p_w / (p - p_w)                                     humidity_ratio()
+    p_w = p W / (0.621945 + W)                                         vapour_pressure_Pa()
+    T_dp: p_ws(T_dp) = p_w                                             dew_point_K()
+    h   = 1006 t + W (2.501e6 + 1860 t),  t in degC                    enthalpy_J_kg()
+
+References
+----------
+ashrae2021: ASHRAE Handbook - Fundamentals (2021), chapter 1 "Psychrometrics": the Hyland-Wexler
+saturation pressure over ice and over liquid water (eqs. 5 and 6), the humidity ratio (eq. 20),
+the moist-air enthalpy (eq. 30) and the tabulated thermodynamic properties (table 2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..units import ZERO_C_K
+
+EPS_WATER_AIR = 0.621945  # ratio of the molar masses of water vapour and dry air (ashrae2021)
+# Hyland-Wexler coefficients (ashrae2021, eqs. 5 and 6), p_ws in Pa, T in K
+_ICE = (-5.6745359e3, 6.3925247, -9.6778430e-3, 6.2215701e-7, 2.0747825e-9, -9.4840240e-13, 4.1635019)
+_WATER = (-5.8002206e3, 1.3914993, -4.8640239e-2, 4.1764768e-5, -1.4452093e-8, 6.5459673)
+CP_DRY_AIR_J_KGK = 1006.0  # ashrae2021, eq. 30
+CP_VAPOUR_J_KGK = 1860.0
+H_VAPORISATION_J_KG = 2.501e6  # at 0 degC
+
+
+def saturation_pressure_Pa(t_K):
+    """Saturation pressure of water vapour [Pa]: over ice below the triple point, over liquid water above."""
+    t = np.asarray(t_K, dtype=float)
+    c1, c2, c3, c4, c5, c6, c7 = _ICE
+    c8, c9, c10, c11, c12, c13 = _WATER
+    ice = c1 / t + c2 + c3 * t + c4 * t ** 2 + c5 * t ** 3 + c6 * t ** 4 + c7 * np.log(t)
+    water = c8 / t + c9 + c10 * t + c11 * t ** 2 + c12 * t ** 3 + c13 * np.log(t)
+    return np.exp(np.where(t < ZERO_C_K, ice, water))
+
+
+def humidity_ratio(p_w_Pa, p_Pa):
+    """Humidity ratio [kg water / kg dry air] of air at total pressure ``p_Pa`` with vapour pressure ``p_w_Pa``."""
+    p_w = np.asarray(p_w_Pa, dtype=float)
+    return EPS_WATER_AIR * p_w / (np.asarray(p_Pa, dtype=float) - p_w)
+
+
+def vapour_pressure_Pa(w, p_Pa):
+    """Partial pressure of water vapour [Pa] at humidity ratio ``w`` and total pressure ``p_Pa``."""
+    w = np.asarray(w, dtype=float)
+    return np.asarray(p_Pa, dtype=float) * w / (EPS_WATER_AIR + w)
+
+
+def dew_point_K(p_w_Pa, iterations: int = 30):
+    """Dew (or frost) point [K] of vapour pressure ``p_w_Pa``: the root of ``p_ws(T) = p_w`` by Newton on
+    ``ln p_ws`` (monotonic and nearly linear in 1/T, so a handful of steps converge to machine precision)."""
+    target = np.log(np.asarray(p_w_Pa, dtype=float))
+    t = np.full(np.shape(target), 280.0)
+    for _ in range(iterations):
+        h = 1e-3
+        f = np.log(saturation_pressure_Pa(t)) - target
+        slope = (np.log(saturation_pressure_Pa(t + h)) - np.log(saturation_pressure_Pa(t - h))) / (2 * h)
+        step = f / slope
+        t = t - step
+        if np.all(np.abs(step) < 1e-12):
+            break
+    return t
+
+
+def relative_humidity_pct(t_K, w, p_Pa):
+    """Relative humidity [%] of air at ``t_K`` with humidity ratio ``w``."""
+    return 100.0 * vapour_pressure_Pa(w, p_Pa) / saturation_pressure_Pa(t_K)
+
+
+def enthalpy_J_kg(t_K, w):
+    """Specific enthalpy of moist air [J per kg of dry air], zero for dry air at 0 degC."""
+    t = np.asarray(t_K, dtype=float) - ZERO_C_K
+    return CP_DRY_AIR_J_KGK * t + np.asarray(w, dtype=float) * (H_VAPORISATION_J_KG + CP_VAPOUR_J_KGK * t)
