@@ -30,3 +30,27 @@ def test_enthalpy_of_moist_air():
     assert ps.enthalpy_J_kg(273.15, 0.0) == 0.0
     # ashrae2021 eq. 30 at 20 degC and W = 0.01: 1.006 x 20 + 0.01 (2501 + 1.86 x 20) kJ/kg
     assert ps.enthalpy_J_kg(293.15, 0.01) == pytest.approx(1e3 * (1.006 * 20 + 0.01 * (2501 + 1.86 * 20)), rel=1e-12)
+
+
+def test_water_balance_closes_and_the_coil_dries_only_wet_air():
+    from openev.physics import moisture as mo
+
+    rng = np.random.default_rng(0)
+    n = 1000
+    w_cab, w_amb = rng.uniform(0.002, 0.025, n), rng.uniform(0.001, 0.03, n)
+    f, m_blow, m_inf, g = rng.uniform(0, 1, n), rng.uniform(0, 0.15, n), 0.004, rng.uniform(0, 8e-5, n)
+    t_coil = rng.uniform(275.0, 290.0, n)
+    w_mix = mo.mixed_humidity(w_cab, w_amb, f)
+    w_sup = mo.coil_leaving_humidity(w_mix, t_coil, 101325.0, 0.15)
+    res = mo.water_balance_residual_kg_s(w_cab, w_amb, f, w_sup, m_blow, m_inf, g)
+    assert np.abs(res).max() <= 1e-15
+    assert (w_sup <= w_mix).all() and (mo.condensate_kg_s(m_blow, w_mix, w_sup) >= 0).all()
+    dry = w_mix < ps.humidity_ratio(ps.saturation_pressure_Pa(t_coil), 101325.0)
+    assert dry.any() and (~dry).any()
+    np.testing.assert_array_equal(w_sup[dry], w_mix[dry])  # a dry coil only cools
+    # winter: 20 degC cabin air at 50 % against 5 degC glass fogs; against 15 degC glass it does not
+    w = ps.humidity_ratio(0.5 * ps.saturation_pressure_Pa(293.15), 101325.0)
+    assert mo.fog_margin_K(278.15, w, 101325.0) < 0 < mo.fog_margin_K(288.15, w, 101325.0)
+    t_dp = ps.dew_point_K(0.5 * ps.saturation_pressure_Pa(293.15))
+    assert mo.fog_margin_K(293.15, w, 101325.0) == pytest.approx(293.15 - t_dp, abs=1e-9)
+    assert 282.0 < t_dp < 283.0  # 20 degC at 50 %: dew point 9.3 degC (ashrae2021 chart)

@@ -1,0 +1,75 @@
+"""Cabin moisture: the water balance of the cabin air, the evaporator's dehumidification and fogging.
+
+One function per relation (floats or arrays; humidity ratios ``w`` in kg water per kg dry air)::
+
+    w_mix  = f w_amb + (1 - f) w                                   mixed_humidity()
+    w_sup  = BF w_mix + (1 - BF) w_s(T_coil)   if w_mix > w_s(T_coil), else w_mix
+                                                                   coil_leaving_humidity()
+    m_cond = m_blow (w_mix - w_sup)                                condensate_kg_s()
+    m_a dw/dt = n g_occ + m_blow (w_sup - w) + m_inf (w_amb - w)   moisture_rate_kg_s()
+    Q_lat  = m_cond h_fg                                           latent_heat_W()
+    fog margin = T_glass,in - T_dp(w)                              fog_margin_K()
+
+The water balance closes by construction: what the occupants release and the outside air brings
+in equals what the exhaust takes out, what the coil condenses and what the cabin air stores
+(:func:`water_balance_residual_kg_s`).  The coil follows the bypass-factor model: a share ``BF``
+of the air passes the coil untouched, the rest leaves saturated at the coil's surface
+temperature when that is below the mixed air's dew point (ashrae2021, ch. 1 and the air-side
+coil analysis of the HVAC Systems volume).
+
+References
+----------
+ashrae2021: ASHRAE Handbook - Fundamentals (2021), ch. 1 (psychrometrics) and ch. 18 (occupants'
+latent heat gains, table 1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import psychro
+
+
+def mixed_humidity(w_cab, w_amb, f_fresh):
+    """Humidity ratio of the air entering the coil: the outside share ``f_fresh`` mixed with return air."""
+    return f_fresh * np.asarray(w_amb, dtype=float) + (1.0 - f_fresh) * np.asarray(w_cab, dtype=float)
+
+
+def coil_leaving_humidity(w_in, t_coil_K, p_Pa, bypass):
+    """Humidity ratio leaving a coil whose surface is at ``t_coil_K`` (bypass-factor model).
+
+    Air wetter than saturation at the coil surface is dried towards it; drier air passes unchanged
+    (a dry coil only cools)."""
+    w_in = np.asarray(w_in, dtype=float)
+    w_s = psychro.humidity_ratio(psychro.saturation_pressure_Pa(t_coil_K), p_Pa)
+    return np.where(w_in > w_s, bypass * w_in + (1.0 - bypass) * w_s, w_in)
+
+
+def condensate_kg_s(m_blow_kg_s, w_mix, w_sup):
+    """Water the coil condenses [kg/s]."""
+    return np.asarray(m_blow_kg_s, dtype=float) * (np.asarray(w_mix, dtype=float) - np.asarray(w_sup, dtype=float))
+
+
+def latent_heat_W(m_cond_kg_s):
+    """Heat the coil removes by condensing water [W] (part of the heat pump's cooling duty)."""
+    return np.asarray(m_cond_kg_s, dtype=float) * psychro.H_VAPORISATION_J_KG
+
+
+def moisture_rate_kg_s(w_cab, w_amb, w_sup, m_blow_kg_s, m_inf_kg_s, g_occ_kg_s):
+    """Net water into the cabin air [kg/s]: the occupants, the supply air replacing cabin air, infiltration."""
+    w_cab = np.asarray(w_cab, dtype=float)
+    return g_occ_kg_s + m_blow_kg_s * (w_sup - w_cab) + m_inf_kg_s * (np.asarray(w_amb, dtype=float) - w_cab)
+
+
+def water_balance_residual_kg_s(w_cab, w_amb, f_fresh, w_sup, m_blow_kg_s, m_inf_kg_s, g_occ_kg_s):
+    """In minus out minus stored [kg/s] of the cabin's water, counted at the vehicle's boundary (zero when closed)."""
+    w_mix = mixed_humidity(w_cab, w_amb, f_fresh)
+    m_out = f_fresh * m_blow_kg_s + m_inf_kg_s  # the exhaust equals the outside air taken in
+    water_in = g_occ_kg_s + m_out * np.asarray(w_amb, dtype=float)
+    water_out = m_out * np.asarray(w_cab, dtype=float) + condensate_kg_s(m_blow_kg_s, w_mix, w_sup)
+    return water_in - water_out - moisture_rate_kg_s(w_cab, w_amb, w_sup, m_blow_kg_s, m_inf_kg_s, g_occ_kg_s)
+
+
+def fog_margin_K(t_glass_in_K, w_cab, p_Pa):
+    """Inner glazing temperature above the cabin air's dew point [K]; negative: the glass fogs."""
+    return np.asarray(t_glass_in_K, dtype=float) - psychro.dew_point_K(psychro.vapour_pressure_Pa(w_cab, p_Pa))
