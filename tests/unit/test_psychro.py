@@ -54,3 +54,20 @@ def test_water_balance_closes_and_the_coil_dries_only_wet_air():
     t_dp = ps.dew_point_K(0.5 * ps.saturation_pressure_Pa(293.15))
     assert mo.fog_margin_K(293.15, w, 101325.0) == pytest.approx(293.15 - t_dp, abs=1e-9)
     assert 282.0 < t_dp < 283.0  # 20 degC at 50 %: dew point 9.3 degC (ashrae2021 chart)
+
+
+def test_windshield_sits_between_cabin_and_outside_and_the_clear_night_cools_it():
+    from openev.params import BodyParams, CabinParams
+    from openev.physics import cabin
+
+    bp, h_v = BodyParams(), CabinParams().h_forced_W_m2K_per_m_s
+    t = cabin.glazing_inner_K(293.15, 273.15, 273.15, 0.0, 8.0, h_v, bp)
+    assert 273.15 < t < 293.15
+    # its balance is zero and a sky 20 K colder than the air cools it further, driving faster too
+    area = next(s.area_m2 for s in cabin.body.surfaces(bp) if s.name == "Windshield")
+    views = cabin.body.exterior_areas(bp, ("Windshield",))
+    net = 8.0 * (293.15 - t) + cabin.exterior_heat_W(t, 273.15, 273.15, 0.0, 1.0, views["a_sky_m2"] / area,
+                                                     views["a_gnd_m2"] / area, h_v, bp)
+    assert abs(net) < 1e-8  # W/m2
+    assert cabin.glazing_inner_K(293.15, 273.15, 253.15, 0.0, 8.0, h_v, bp) < t
+    assert cabin.glazing_inner_K(293.15, 273.15, 273.15, 25.0, 8.0, h_v, bp) < t

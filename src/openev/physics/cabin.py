@@ -26,6 +26,8 @@ eplus_eng, mowitt: the exterior closures (:mod:`openev.physics.exterior`).
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..params import BodyParams, CabinParams
 from . import body, exterior
 
@@ -95,3 +97,35 @@ def envelope_heat_W(t_air_K, t_trim_K, t_env_K, q_abs_W, q_ext_W, p: CabinParams
     :math:`\alpha Q_{body} + h_{ae}(T_{air}-T_{env}) + h_{ie}(T_{trim}-T_{env}) + Q_{ext}`
     with :math:`Q_{ext}` from :func:`envelope_exterior_W`."""
     return q_abs_W + p.h_ae_W_K * (t_air_K - t_env_K) + p.h_ie_W_K * (t_trim_K - t_env_K) + q_ext_W
+
+
+def glazing_inner_K(t_air_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, bp: BodyParams,
+                    window: str = "Windshield", iterations: int = 20):
+    r"""Inner surface temperature of a window [K]: the thin glass (its conduction and heat capacity
+    neglected against its films) between the cabin air and the outdoors, at steady state.
+
+    .. math:: h_{in}(T_{air}-T_g) = h_{out}(T_g-T_{amb})
+              + \varepsilon\sigma\,[F_{sky}\sqrt{F_{sky}}\,(T_g^4-T_{sky}^4) + (1-F_{sky}\sqrt{F_{sky}})(T_g^4-T_{amb}^4)]
+
+    with the outside convection and views of :func:`exterior_heat_W` on the window's own tilt
+    (the raked windshield sees most of the sky, so it is the first to fog on a clear night).
+    Solved by Newton's method (the balance is monotonic in ``T_g``). The sun on the glass is left
+    out: it only raises the glass's temperature, so the fog margin is conservative.
+    """
+    s = next(x for x in body.surfaces(bp) if x.name == window)
+    a = body.exterior_areas(bp, (window,))
+    a_sky, a_gnd = a["a_sky_m2"] / s.area_m2, a["a_gnd_m2"] / s.area_m2
+
+    def net(t):  # heat into the glass per m2 of it
+        return h_in_W_m2K * (t_air_K - t) + exterior_heat_W(t, t_amb_K, t_sky_K, v_air_m_s, 1.0, a_sky, a_gnd,
+                                                             h_forced, bp)
+
+    t = 0.5 * (np.asarray(t_air_K, dtype=float) + np.asarray(t_amb_K, dtype=float))
+    for _ in range(iterations):
+        dt = 1e-4
+        slope = (net(t + dt) - net(t - dt)) / (2 * dt)
+        step = net(t) / slope
+        t = t - step
+        if np.all(np.abs(step) < 1e-10):
+            break
+    return t
