@@ -13,7 +13,7 @@
 # Reads the stored EnergyPlus outputs (`data/energyplus/outputs.csv`, refreshed by
 # `make energyplus` from the committed `cabin.idf`). The plant's three-node cabin is driven only
 # by the weather a parked car sees (dry-bulb, sky temperature from the horizontal infrared, wind,
-# the sun on its oriented glazing and body), first as-is, then with seven cabin parameters
+# the sun on its oriented glazing and body), first as-is, then with eight cabin parameters
 # re-identified on the first day within their bounds. The ladder of cabin structures that led to
 # the three nodes is `data/energyplus/ladder_exploration.csv` (docs: "Cabin structure: the ladder").
 #

@@ -181,6 +181,17 @@ def closed_loop(runs: pd.DataFrame) -> Derived:
             "MainWorstSeedGain": (float(g.gain_pct.min()), ".1f")}
     for m, name in METRIC_MACROS.items():
         vals[f"RealHotGain{name}"] = (real.loc[m, "mean_gain_pct"], ".1f")
+    # the magnitudes behind the smallest mean gain: its metric, the comfort and the pack gradient of both
+    # controllers in its scenario (a gain is only as meaningful as what it is a share of)
+    worst = st.loc[st.mean_gain_pct.idxmin()]
+    by = kpi[kpi.scenario == worst.scenario].set_index("controller")
+    vals["MainWorstScenario"] = scenario_label(worst.scenario)
+    for c, tag in (("mpc", "Mpc"), ("rule_based", "Rb")):
+        vals[f"MainWorstValue{tag}"] = (float(by.loc[c, worst.metric]), ".3f")
+        vals[f"MainWorstPmv{tag}"] = (float(by.loc[c, "comfort_rmse"]), ".2f")
+        vals[f"MainWorstGrad{tag}"] = (float(by.loc[c, "grad_mean_K"]), ".2f")
+    vals["MainWorstSeedsAgainst"] = (int((g[(g.scenario == worst.scenario) & (g.metric == worst.metric)].gain_pct
+                                          <= 0).sum()), "d")
     out.values("closed_loop", vals)
     return out
 
@@ -293,6 +304,9 @@ def sensitivity(sens: pd.DataFrame) -> Derived:
                                "SensCells": (int(len(cells)), "d"), "SensCellsPositive": (int((cells > 0).sum()), "d"),
                                "SensCellsNegativeGrad": (int(n_neg.get("grad_mean_K", 0)), "d"),
                                "SensCellsNegativeComfort": (int(n_neg.get("comfort_rmse", 0)), "d"),
+                               "SensCellsNegativeEnergy": (int(n_neg.get("energy_kWh", 0)), "d"),
+                               "SensWorstCellVariant": parameter_label(cells.idxmin()[0].partition("*")[0])
+                               + " " + percent_change(float(cells.idxmin()[0].partition("*")[2])),
                                "SensWorstMeanGain": (float(worst.min()), ".1f"),
                                "SensWorstCellGain": (float(cells.min()), ".2f"),
                                "SensPositive": (int((worst > 0).sum()), "d"),

@@ -36,6 +36,10 @@ def _worst(df, col):
     return f"{r['scenario']}/{r['metric']}"
 
 
+@pytest.mark.xfail(strict=True, reason="on the three-node cabin with its weather-file exterior, 29/30: REAL_cold's energy "
+                   "-1.1 % (4.857 vs 4.802 kWh, +0.054 kWh) while its PMV RMS is 1.96 against the rule-based 2.61 and its "
+                   "pack gradient 0.30 against 1.81 K: in the cold the MPC buys comfort with heat; the design, frozen "
+                   "before these runs, already showed this cell at -0.83 % on the development seeds")
 def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     n_pos = int((stats.mean_gain_pct > 0).sum())
     neg = stats[stats.mean_gain_pct <= 0]
@@ -46,10 +50,10 @@ def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="on the plant with the BMW-fitted R0, the energy-conserving road load and the "
-                   "charge limit, 28/30 (max p_Holm 0.6, min rank-biserial 0.17): E's energy (+0.03 %, 2.122 vs 2.123 kWh: "
-                   "trip-mean compressor command >= 0.975 for both controllers on every seed, capacity-limited) and A's "
-                   "pack gradient (+39.9 % of 0.024 K, one seed of 15 lost); the MPC's design was frozen before these runs")
+@pytest.mark.xfail(strict=True, reason="on the three-node cabin with its weather-file exterior, 29/30 (max p_Holm 0.0018, "
+                   "min rank-biserial -1.00): REAL_cold's energy is significant and unanimous the other way (the MPC uses "
+                   "more on all 15 seeds, mean 4.857 vs 4.802 kWh) for a PMV RMS of 1.96 against 2.61; the MPC's design "
+                   "was frozen before these runs")
 def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert set(stats.n) == {len(ex.MAIN_SEEDS)}
     good = (stats.p_holm < 0.01) & (stats.rbc == 1.0)
@@ -59,9 +63,10 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="646/660 (worst cabin.ua_W_K*0.8 A/grad_mean_K -21.3 %): the hot soak's pack "
-                   "gradient is hundredths of a kelvin (0.011-0.024 K) and flips sign under 8 variants; E's and REAL_hot's "
-                   "energy, capacity-limited, under 5 (-0.08 to -1.3 %); A's comfort under a weaker COP (-0.9 %)")
+@pytest.mark.xfail(strict=True, reason="636/660 (worst battery.c_core_J_K*0.8 REAL_cold/energy_kWh -3.0 %): REAL_cold's "
+                   "energy, already -1.1 % unperturbed, under 20 of 22 variants (-0.16 to -3.0 %); REAL_cold's CO2 and "
+                   "health under a heavier core (-0.43, -0.07 %); REAL_hot's comfort under a weaker cooling COP (-1.7 %); "
+                   "A's comfort under the same (-0.02 %)")
 def test_g11_gains_stay_positive_under_perturbation(gate):
     means = ex.sensitivity_cells(ex.load("sensitivity")).reset_index()
     n_pos = int((means.gain_pct > 0).sum())

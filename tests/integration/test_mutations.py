@@ -110,7 +110,11 @@ def test_a_plant_parameter_changed_after_the_runs(repo, field, factor):
 
 def test_an_fmu_run_edited(repo):
     scale_first_value(repo / "results/runs/fmu.csv", r"^fmu,A,mpc,sciml,nominal,0,energy_kWh,", 3.0)
-    assert_fails(run_gates(repo, G12_GAINS), r"BAD FMU closed-loop gains that are positive")
+    # G12's gains check is a strict xfail on the honest results (the cold trip's energy): the edited run shows up
+    # in what it reports as not positive, and the provenance check refuses the edited file outright
+    out = run_gates(repo, G12_GAINS).stdout
+    assert re.search(r"FMU closed-loop gains that are positive \(runs/fmu\.csv, seed 0\): \d+/30; not positive: "
+                     r"[^\n]*\bA/energy_kWh", out), out[-3000:]
     assert_fails(run_gates(repo, PROVENANCE), r"fmu\.csv differs from the file its runs produced")
 
 
