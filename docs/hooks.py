@@ -27,8 +27,9 @@ MEANING = {
     "t_core_K": "temperature of the cell cores (the pack's inner node)",
     "t_surf_K": "temperature of cans, module frames and cooling plates (the outer node)",
     "t_air_K": "cabin air temperature (the air node and the light layers coupled to it)",
-    "t_trim_K": "interior trim and mass temperature",
+    "t_trim_K": "interior temperature (seats, dashboard: trim and internal mass)",
     "co2_ppm": "cabin CO2 concentration",
+    "t_env_K": "outer envelope temperature (shell and glazing, the node the outdoors acts on)",
     # inputs
     "u_comp": "compressor command (share of the heat pump's electrical power)",
     "u_blow": "cabin blower command",
@@ -40,6 +41,10 @@ MEANING = {
     "t_amb_K": "ambient dry-bulb temperature",
     "i_sol_W_m2": "solar irradiance (global horizontal)",
     "n_occ": "occupants",
+    "t_sky_K": "effective sky temperature, from the weather file's horizontal infrared",
+    "q_glaz_W": "solar power the glazing transmits (oriented windows, incidence-angle transmittance)",
+    "q_body_W": "irradiance times area on the sunlit opaque body (before its absorptance)",
+    "v_air_m_s": "air speed over the body: the wind and the vehicle's own speed",
     # observed
     "t_batt_K": "capacity-weighted pack temperature (what the BMS reports)",
     "t_cab_K": "cabin air temperature as a sensor reads it",
@@ -59,7 +64,7 @@ MEANING = {
 
 
 def _unit(name: str) -> str:
-    for suffix, unit in (("_K", "K"), ("_W_m2", "W/m²"), ("_W", "W"), ("_ppm", "ppm"), ("_A", "A")):
+    for suffix, unit in (("_K", "K"), ("_W_m2", "W/m²"), ("_W", "W"), ("_ppm", "ppm"), ("_A", "A"), ("_m_s", "m/s")):
         if name.endswith(suffix):
             return unit
     return "1"
