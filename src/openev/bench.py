@@ -67,10 +67,12 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
     for b in batches:
         rng = np.random.default_rng(0)
         x = np.column_stack([rng.uniform(0.2, 0.9, b), rng.uniform(280, 320, (b, 2)),
-                             rng.uniform(285, 330, (b, 2)), rng.uniform(420, 2000, b)])
+                             rng.uniform(285, 330, (b, 2)), rng.uniform(420, 2000, b), rng.uniform(260, 340, b)])
         u = rng.uniform(0, 1, (b, 5))
-        d = np.column_stack([rng.uniform(-20e3, 60e3, b), rng.uniform(263, 315, b),
-                             rng.uniform(0, 1000, b), rng.integers(1, 5, b).astype(float)])
+        t_amb = rng.uniform(263, 315, b)
+        d = np.column_stack([rng.uniform(-20e3, 60e3, b), t_amb, rng.uniform(0, 1000, b),
+                             rng.integers(1, 5, b).astype(float), t_amb - rng.uniform(0, 30, b),
+                             rng.uniform(0, 1200, b), rng.uniform(0, 6000, b), rng.uniform(0, 35, b)])
 
         def step():
             return plant.step(x, u, d, p, check=False)
@@ -232,9 +234,10 @@ def fmu_step_cost(n_steps: int = 400, reps: int = 5) -> list[dict]:
     from .fmu.plant import FMUPlant
     from .plant import PythonPlant
 
-    x0 = np.array([0.8, 303.0, 303.0, 318.0, 325.0, 800.0])
+    x0 = np.array([0.8, 303.0, 303.0, 318.0, 325.0, 800.0, 330.0])
     u = np.array([0.8, 0.7, 0.5, 0.3, 0.3])
-    d = np.tile([10e3, 308.15, 800.0, 2.0], (n_steps, 1))
+    # traction, ambient, sun, occupants, a sky 12 K below the air, sun through the glazing and on the body, 15 m/s
+    d = np.tile([10e3, 308.15, 800.0, 2.0, 296.15, 400.0, 3000.0, 15.0], (n_steps, 1))
     rows = []
     plants = [("FMU plant step (FMPy)", FMUPlant(PlantParams())), ("Python plant step (episode)", PythonPlant())]
     for label, pl in plants:
