@@ -49,32 +49,22 @@ def drivers(d: pd.DataFrame) -> dict[str, np.ndarray]:
     split between glazing and opaque shell (for the ``skin`` rung) and the sun on the glass itself."""
     drv = ep.drivers(d)
     sun_zen = 90.0 - drv["sun_altitude_deg"]
-    stamp = pd.Timestamp(2001, 1, 1, tz=ep.SITE["tz"])
-    times = pd.DatetimeIndex([stamp.replace(month=int(m), day=int(dd)) + pd.Timedelta(minutes=float(mi) - 0.5)
-                              for m, dd, mi in zip(d.month, d.day, d.minute)])
-    sun = exterior.solar_position(times, ep.SITE["latitude_deg"], ep.SITE["longitude_deg"], ep.SITE["altitude_m"])
     dni, dhi = d.dni_W_m2.to_numpy(), d.dhi_W_m2.to_numpy()
     q_glass_inc = np.zeros(len(d))  # irradiance x area on the glazing (what the glass itself absorbs a share of)
-    a_sky = a_gnd = a_ext = 0.0
-    part = {"Window": [0.0, 0.0], "opaque": [0.0, 0.0]}  # sky-equivalent and ground/air-equivalent areas
     for s in surfaces():
-        f_sky = float(exterior.sky_view(s.tilt_deg))
-        # EnergyPlus splits the sky-facing part between sky and air, beta = sqrt((1 + cos tilt) / 2)
-        beta_sky = float(np.sqrt(f_sky))
-        a_sky += s.area_m2 * f_sky * beta_sky
-        a_gnd += s.area_m2 * (1.0 - f_sky * beta_sky)  # the ground and the air, both at the outdoor dry-bulb
-        part[s.kind][0] += s.area_m2 * f_sky * beta_sky
-        part[s.kind][1] += s.area_m2 * (1.0 - f_sky * beta_sky)
-        a_ext += s.area_m2
         if s.sunlit and s.kind == "Window":
-            poa = exterior.plane_of_array_W_m2(s.tilt_deg, s.azimuth_deg, sun_zen, sun["azimuth"], dni,
+            poa = exterior.plane_of_array_W_m2(s.tilt_deg, s.azimuth_deg, sun_zen, drv["sun_azimuth_deg"], dni,
                                                drv["ghi_W_m2"], dhi)
             q_glass_inc += s.area_m2 * (poa["beam"] + poa["sky"] + poa["ground"])
-    return drv | {"a_sky_m2": a_sky, "a_gnd_m2": a_gnd, "a_ext_m2": a_ext,
-                  "q_glass_inc_W": q_glass_inc, "a_sky_glass_m2": part["Window"][0], "a_gnd_glass_m2": part["Window"][1],
-                  "a_sky_opaque_m2": part["opaque"][0], "a_gnd_opaque_m2": part["opaque"][1],
-                  "a_glass_m2": sum(part["Window"]), "a_opaque_m2": sum(part["opaque"])}
-
+    # the areas that see sky and ground (EnergyPlus's split, openev.physics.body), whole and by glazing / shell
+    windows = tuple(s.name for s in surfaces() if s.kind == "Window")
+    whole = body.exterior_areas(ep.BODY)
+    glass = body.exterior_areas(ep.BODY, windows)
+    shell = body.exterior_areas(ep.BODY, tuple(s.name for s in surfaces() if s.kind != "Window"))
+    return drv | {"a_sky_m2": whole["a_sky_m2"], "a_gnd_m2": whole["a_gnd_m2"], "a_ext_m2": whole["a_ext_m2"],
+                  "q_glass_inc_W": q_glass_inc, "a_sky_glass_m2": glass["a_sky_m2"], "a_gnd_glass_m2": glass["a_gnd_m2"],
+                  "a_sky_opaque_m2": shell["a_sky_m2"], "a_gnd_opaque_m2": shell["a_gnd_m2"],
+                  "a_glass_m2": glass["a_ext_m2"], "a_opaque_m2": shell["a_ext_m2"]}
 
 G_INF_W_K = 0.0  # set from the IDF's infiltration at import (below)
 

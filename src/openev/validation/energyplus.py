@@ -226,7 +226,7 @@ def drivers(d: pd.DataFrame, bp: BodyParams = BODY) -> dict[str, np.ndarray]:
                                         dni_extra_W_m2=dni_extra, airmass=airmass)
     return {"t_amb_K": d.t_amb_C.to_numpy() + 273.15, "t_sky_K": exterior.sky_temperature_K(d.ir_horiz_W_m2.to_numpy()),
             "wind_m_s": d.wind_m_s.to_numpy(), "q_glaz_W": q_glaz, "q_body_W": q_body, "ghi_W_m2": ghi_,
-            "sun_altitude_deg": 90.0 - sun["zenith"]}
+            "sun_altitude_deg": 90.0 - sun["zenith"], "sun_azimuth_deg": sun["azimuth"]}
 
 
 def infiltration_W_K(cab: CabinParams) -> float:
