@@ -163,9 +163,12 @@ def episode_frame(dist: pd.DataFrame, xs, us, rec, scenario: Scenario, params: P
     frame["speed_m_s"] = dist["speed_m_s"].to_numpy()
     for c, v in rec.items():
         frame[c] = v
+    d = dist[list(DISTURBANCES)].to_numpy()
+    rh = plant.relative_humidity_pct(xs, d)
     t_rad, v_air = comfort.cabin_comfort_inputs(xs[:, 4], xs[:, 6], us[:, 1], params.comfort)
-    pmv, ppd = comfort.pmv_ppd(xs[:, 3], t_rad, v_air, scenario.rh_pct, scenario.met, scenario.clo)
-    frame["pmv"], frame["ppd"] = pmv, ppd
+    pmv, ppd = comfort.pmv_ppd(xs[:, 3], t_rad, v_air, rh, scenario.met, scenario.clo)
+    frame["pmv"], frame["ppd"], frame["rh_pct"] = pmv, ppd, rh
+    frame["fog_margin_K"] = plant.fog_margin_K(xs, us[:, 1], d, params)
     frame["severity"] = battery.aging_severity(xs[:, 1], rec["i_A"] / params.battery.capacity_Ah, params.battery)
     frame["t_set_K"] = scenario.t_set_K
     return frame

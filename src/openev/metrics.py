@@ -18,9 +18,13 @@ name               unit   definition
                           deliver, plus regeneration it refuses), 12 V loads and HVAC
 ``violation_s``    s      time outside a hard limit of :class:`~openev.params.GuardParams`:
                           pack above its maximum (always) or below its minimum, CO2 above
-                          its maximum (always), cabin outside [min, max]; the low-pack and
-                          cabin limits count only after the ``pulldown_s`` allowance (a
-                          soaked car cannot be inside them at once)
+                          its maximum (always), cabin outside [min, max], a fogged
+                          windshield; the low-pack and cabin limits count only after the
+                          ``pulldown_s`` allowance (a soaked car cannot be inside them at
+                          once), fog only after the ``demist_s`` a demisting test allows
+``fog_s``          s      time the windshield is fogged (fog margin below 0), from the start
+``fog_margin_min_K`` K    smallest fog margin (windshield above the cabin air's dew point)
+                          after the demisting allowance
 =================  =====  ===========================================================
 
 The first five are the paper's gain metrics; a gain is the percentage by which a
@@ -37,7 +41,8 @@ from .physics import air, comfort
 from .units import J_PER_KWH, S_PER_H
 
 GAIN_METRICS = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct")
-ALL_METRICS = GAIN_METRICS + ("aging_h", "violation_s", "e_trac_kWh", "distance_km", "wh_per_km")
+ALL_METRICS = GAIN_METRICS + ("aging_h", "violation_s", "e_trac_kWh", "distance_km", "wh_per_km", "fog_s",
+                              "fog_margin_min_K")
 LABELS = {"energy_kWh": "Energy", "comfort_rmse": "Comfort RMSE", "co2_max_ppm": "CO$_2$ max",
           "grad_mean_K": "Battery gradient", "health_pct": "Health proxy", "aging_h": "Aging proxy"}
 
@@ -98,13 +103,27 @@ def aging_h(frame: pd.DataFrame) -> float:
 
 
 def violations(frame: pd.DataFrame, p: PlantParams) -> pd.DataFrame:
-    """Per-instant booleans of each hard limit (columns ``pack_max, pack_min, co2, cabin``)."""
+    """Per-instant booleans of each hard limit (columns ``pack_max, pack_min, co2, cabin, fog``)."""
     g = p.guards
-    late = frame["time_s"].to_numpy() >= g.pulldown_s
+    t = frame["time_s"].to_numpy()
+    late = t >= g.pulldown_s
     tb, tc = frame["t_batt_K"].to_numpy(), frame["t_air_K"].to_numpy()
     return pd.DataFrame({"pack_max": tb > g.t_batt_max_K, "pack_min": late & (tb < g.t_batt_min_K),
                          "co2": frame["co2_ppm"].to_numpy() > g.co2_max_ppm,
-                         "cabin": late & ((tc > g.t_cab_max_K) | (tc < g.t_cab_min_K))})
+                         "cabin": late & ((tc > g.t_cab_max_K) | (tc < g.t_cab_min_K)),
+                         "fog": (t >= g.demist_s) & (frame["fog_margin_K"].to_numpy() < 0.0)})
+
+
+def fog_s(frame: pd.DataFrame) -> float:
+    """Time the windshield is fogged [s] (fog margin below 0), the demisting allowance included."""
+    return float(np.sum((frame["fog_margin_K"].to_numpy() < 0.0) * _dt(frame)))
+
+
+def fog_margin_min_K(frame: pd.DataFrame, p: PlantParams) -> float:
+    """Smallest fog margin [K] after the demisting allowance (the whole trip if it is shorter)."""
+    m = frame["fog_margin_K"].to_numpy()
+    late = frame["time_s"].to_numpy() >= p.guards.demist_s
+    return float(m[late].min() if late.any() else m.min())
 
 
 def violation_s(frame: pd.DataFrame, p: PlantParams) -> float:
@@ -118,7 +137,8 @@ def compute(frame: pd.DataFrame, p: PlantParams) -> dict[str, float]:
             "co2_max_ppm": co2_max_ppm(frame), "grad_mean_K": grad_mean_K(frame),
             "health_pct": health_pct(frame, p), "aging_h": aging_h(frame),
             "violation_s": violation_s(frame, p), "e_trac_kWh": e_trac_kWh(frame),
-            "distance_km": distance_km(frame), "wh_per_km": wh_per_km(frame, p)}
+            "distance_km": distance_km(frame), "wh_per_km": wh_per_km(frame, p), "fog_s": fog_s(frame),
+            "fog_margin_min_K": fog_margin_min_K(frame, p)}
 
 
 def gain_pct(baseline: float, candidate: float) -> float:

@@ -170,6 +170,9 @@ class HeatPumpParams(_Checked):
     g_loop_max_W_K: float = P(400.0, "W/K", 50.0, 2000.0, "assumed",
                               "battery-loop conductance (plate to chiller) at full pump flow")
     p_pump_max_W: float = P(100.0, "W", 10.0, 400.0, "assumed", "coolant pump electrical power at u_pump = 1 (cubic)")
+    coil_bypass: float = P(0.15, "1", 0.02, 0.4, "ashrae2020sys",
+                           "evaporator bypass factor: the share of the air leaving at its entering state "
+                           "(finned cooling coils of few rows: 0.05-0.3)")
 
 
 # --------------------------------------------------------------------------- cabin
@@ -195,6 +198,10 @@ class CabinParams(_Checked):
     cp_air_J_kgK: float = P(1006.0, "J/(kg.K)", 1000.0, 1010.0, "ashrae2021", "specific heat of air")
     rho_air_kg_m3: float = P(1.2, "kg/m3", 0.9, 1.4, "ashrae2021", "air density for the CO2 balance")
     q_occ_W: float = P(80.0, "W", 50.0, 150.0, "ashrae2021", "sensible heat per seated occupant")
+    h_glass_in_W_m2K: float = P(7.7, "W/(m2.K)", 3.0, 15.0, "en673",
+                                "inside film of the windshield, convection and long-wave to the cabin, blower off")
+    h_glass_defrost_W_m2K: float = P(15.0, "W/(m2.K)", 0.0, 60.0, "assumed",
+                                     "added inside film at full blower: the defrost vents blow along the glass")
 
 
 # --------------------------------------------------------------------------- body
@@ -233,6 +240,9 @@ class AirQualityParams(_Checked):
     quanta_per_s: float = P(25.0 / 3600.0, "quanta/s", 0.0, 0.1, "buonanno2020",
                             "quanta emission of one infector (relative ranking only)")
     n_infectors: float = P(1.0, "1", 0.0, 5.0, "assumed", "infectors among the occupants (proxy)")
+    water_gen_kg_s: float = P(1.84e-5, "kg/s", 5e-6, 6e-5, "ashrae2021",
+                              "water vapour released per occupant: 45 W latent heat (seated, very light work; "
+                              "ch. 18, table 1) over h_fg 2.45 MJ/kg, 66 g/h")
 
 
 # --------------------------------------------------------------------------- comfort
@@ -263,6 +273,10 @@ class GuardParams(_Checked):
     t_cab_min_K: float = P(285.15, "K", 278.15, 295.15, "assumed", "hard cabin lower limit after warm-up (12 degC)")
     pulldown_s: float = P(900.0, "s", 0.0, 3600.0, "assumed", "time allowed to bring the cabin inside its limits")
     pmv_band: float = P(0.5, "1", 0.1, 1.5, "iso7730", "comfort band |PMV| <= 0.5 (ISO 7730 category B)")
+    demist_s: float = P(600.0, "s", 0.0, 3600.0, "eu672_2010",
+                        "time allowed to clear a fogged windshield at the start (the demisting test's 10 min)")
+    fog_guard_K: float = P(2.0, "K", 0.0, 10.0, "assumed",
+                           "shield: defog (outside air, blower) when the windshield is this close to the dew point")
 
 
 # --------------------------------------------------------------------------- references

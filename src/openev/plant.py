@@ -1,20 +1,24 @@
-"""The coupled plant: battery, heat pump with capacity split, three-node cabin, CO2.
+"""The coupled plant: battery, heat pump with capacity split, three-node cabin, CO2 and humidity.
 
 The state, input and disturbance vectors are those of :mod:`openev.vocabulary`::
 
-    state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm, t_env_K]
+    state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm, t_env_K, w_cab]
     input        u = [u_comp, u_blow, u_pump, f_fresh, s_batt]       each in [0, 1]
-    disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ, t_sky_K, q_glaz_W, q_body_W, v_air_m_s]
+    disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ, t_sky_K, q_glaz_W, q_body_W, v_air_m_s,
+                      w_amb, p_amb_Pa]
 
 This module composes the balances of :mod:`openev.physics` (it writes none of its own):
 :func:`flows` evaluates every power and heat flow of an instant, :func:`derivatives` the
-seven state derivatives, :func:`step` one explicit-Euler step at ``dt = 1 s`` (the fastest
-time constant, the cabin air node, is ~50 s), so the discrete energy, charge and CO2
-balances close to round-off (:func:`balance_residuals`).  :class:`PythonPlant` gives it
+eight state derivatives, :func:`step` one explicit-Euler step at ``dt = 1 s`` (the fastest
+time constant, the cabin air node, is ~50 s), so the discrete energy, charge, CO2 and water
+balances close to round-off (:func:`balance_residuals`).  In cooling the heat pump's cabin
+duty is split at the evaporator into the sensible heat the air node sees and the latent heat
+of the water it condenses (:func:`openev.physics.moisture.coil_apparatus_K`), so a humid day
+costs compressor energy; :func:`fog_margin_K` is the windshield's distance from fogging.  :class:`PythonPlant` gives it
 the stateful ``reset``/``advance`` interface of an episode (the FMU plant has the same).
 
-Every function is pure and vectorised over a leading batch axis ``B``: ``x[B, 7]``,
-``u[B, 5]``, ``d[B, 8]``.
+Every function is pure and vectorised over a leading batch axis ``B``: ``x[B, 8]``,
+``u[B, 5]``, ``d[B, 10]``.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from .params import PlantParams
-from .physics import air, battery, cabin, heatpump
+from .physics import air, battery, cabin, heatpump, moisture, psychro
 from .units import S_PER_H
 from .vocabulary import DISTURBANCE_RANGE, DISTURBANCES, DT_S, FLOW_COLUMNS, INPUTS, N_D, N_U, N_X, STATE_RANGE, STATES
 
@@ -64,8 +68,9 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise ValueError("state 'soc' outside [0, 1]")
     if (x[:, [1, 2, 3, 4, 6]] < 150.0).any() or (d[:, [1, 4]] < 150.0).any():
         raise ValueError("temperatures must be in kelvin (values below 150 K look like Celsius)")
-    if (d[:, [2, 3, 5, 6, 7]] < 0.0).any():
-        raise ValueError("disturbances 'i_sol_W_m2', 'n_occ', 'q_glaz_W', 'q_body_W' and 'v_air_m_s' must be non-negative")
+    if (d[:, [2, 3, 5, 6, 7, 8]] < 0.0).any():
+        raise ValueError("disturbances 'i_sol_W_m2', 'n_occ', 'q_glaz_W', 'q_body_W', 'v_air_m_s' and 'w_amb' "
+                         "must be non-negative")
     for arr, names, ranges, what in ((x, STATES, STATE_RANGE, "state"), (d, DISTURBANCES, DISTURBANCE_RANGE, "disturbance")):
         for j, name in enumerate(names):
             lo, hi = ranges[name]
@@ -81,22 +86,24 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
 
     Parameters
     ----------
-    x : numpy.ndarray, shape (B, 7)
+    x : numpy.ndarray, shape (B, 8)
     u : numpy.ndarray, shape (B, 5)
-    d : numpy.ndarray, shape (B, 8)
+    d : numpy.ndarray, shape (B, 10)
     p : PlantParams
 
     Returns
     -------
     dict of numpy.ndarray, shape (B,)
-        Signs: ``q_cab_hvac_W`` and ``q_batt_hvac_W`` are heat *into* the cabin air and the
-        battery surface (negative when cooling); ``q_hp_amb_W`` is heat the refrigerant
-        circuit rejects to ambient; ``p_*`` are electrical powers drawn from the pack.
+        Signs: ``q_cab_hvac_W`` and ``q_batt_hvac_W`` are the sensible heat *into* the cabin
+        air and the battery surface (negative when cooling); ``q_lat_W`` (>= 0) is the latent
+        heat of the water the evaporator condenses (``m_cond_kg_s``), the rest of the cabin
+        duty; ``q_hp_amb_W`` is heat the refrigerant circuit rejects to ambient; ``p_*`` are
+        electrical powers drawn from the pack.
     """
     b, hp, cab = p.battery, p.heat_pump, p.cabin
-    soc, t_core, t_surf, t_air, t_trim, co2, t_env = x.T
+    soc, t_core, t_surf, t_air, t_trim, co2, t_env, w_cab = x.T
     u_comp, u_blow, u_pump, f_fresh, s_batt = u.T
-    p_trac, t_amb, i_sol, n_occ, t_sky, q_glaz, q_body, v_air = d.T
+    p_trac, t_amb, i_sol, n_occ, t_sky, q_glaz, q_body, v_air, w_amb, p_amb = d.T
 
     # heat pump: one capacity, split by s_batt, saturated by the approach temperatures
     cooling = heatpump.is_cooling(t_amb, hp)
@@ -113,6 +120,14 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
     q_bat = sign * heatpump.saturate(q_bat_req, q_bat_max)
     p_hvac = p_comp + p_blow + p_pump
 
+    # evaporator: in cooling the cabin duty dries the air as well as cooling it (heating leaves the water alone)
+    w_mix = moisture.mixed_humidity(w_cab, w_amb, f_fresh)
+    t_adp = moisture.coil_apparatus_K(np.where(cooling, -q_cab, 0.0), t_mix, w_mix, m_blow, p_amb, hp.coil_bypass,
+                                      cab.cp_air_J_kgK)
+    w_sup = np.where(cooling, moisture.coil_leaving_humidity(w_mix, t_adp, p_amb, hp.coil_bypass), w_mix)
+    m_cond = moisture.condensate_kg_s(m_blow, w_mix, w_sup)
+    q_lat = moisture.latent_heat_W(m_cond)
+
     # battery electrics: exact Thevenin root; demand above the derated discharge limit goes unmet,
     # regeneration beyond the charge limit goes to the friction brakes
     p_demand = p_trac + p.vehicle.p_aux_W + p_hvac
@@ -125,7 +140,8 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
         "p_load_W": p_load, "p_unmet_W": np.maximum(p_demand - p_load, 0.0),
         "p_brake_W": np.maximum(p_load - p_demand, 0.0), "p_trac_W": p_load - p.vehicle.p_aux_W - p_hvac,
         "v_oc_V": pack["v_oc_V"], "r0_ohm": pack["r0_ohm"], "i_A": pack["i_A"], "q_gen_W": pack["q_gen_W"],
-        "cop": cop, "q_avail_W": q_avail, "q_cab_hvac_W": q_cab, "q_batt_hvac_W": q_bat,
+        "cop": cop, "q_avail_W": q_avail, "q_cab_hvac_W": q_cab + q_lat, "q_batt_hvac_W": q_bat,
+        "q_lat_W": q_lat, "m_cond_kg_s": m_cond, "w_sup": w_sup, "m_blow_kg_s": m_blow,
         "q_hp_amb_W": p_comp - q_cab - q_bat, "cooling": cooling.astype(float),
         "g_cs_W_K": battery.core_surface_conductance(u_pump, b),
         "q_batt_amb_W": b.ha_W_K * (t_surf - t_amb),
@@ -135,13 +151,14 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
         "q_fresh_W": m_fresh * cab.cp_air_J_kgK * (t_amb - t_air),
         "q_air_trim_W": cab.h_at_W_K * (t_air - t_trim),
         "co2_gen_ppm_m3_s": air.co2_generation_ppm_m3_s(n_occ, p.air),
+        "water_gen_kg_s": n_occ * p.air.water_gen_kg_s,
     }
 
 
 def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
-    """Time derivatives of the seven states from the flows of :func:`flows` (each from its :mod:`openev.physics` balance)."""
+    """Time derivatives of the eight states from the flows of :func:`flows` (each from its :mod:`openev.physics` balance)."""
     b, cab = p.battery, p.cabin
-    _, t_core, t_surf, t_air, t_trim, co2, t_env = x.T
+    _, t_core, t_surf, t_air, t_trim, co2, t_env, w_cab = x.T
     t_amb = d[:, 1]
     q_cs = f["g_cs_W_K"] * (t_core - t_surf)
     dx = np.empty((f["i_A"].shape[0], N_X))
@@ -154,6 +171,8 @@ def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
     dx[:, 4] = cabin.trim_heat_W(t_air, t_trim, t_env, f["q_tr_W"], cab) / cab.c_trim_J_K
     dx[:, 5] = air.co2_rate_ppm_s(co2, f["m_fresh_kg_s"], f["co2_gen_ppm_m3_s"], cab, p.air)
     dx[:, 6] = cabin.envelope_heat_W(t_air, t_trim, t_env, f["q_abs_W"], f["q_env_W"], cab) / cab.c_env_J_K
+    dx[:, 7] = moisture.moisture_rate_kg_s(w_cab, d[:, 8], f["w_sup"], f["m_blow_kg_s"], cab.m_inf_kg_s,
+                                           f["water_gen_kg_s"]) / cabin.dry_air_kg(cab)
     return dx
 
 
@@ -173,6 +192,27 @@ def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_f
     return (x_next, f) if with_flows else x_next
 
 
+def fog_margin_K(x, u_blow, d, p: PlantParams) -> np.ndarray:
+    """The windshield's inner face above the cabin air's dew point [K] (negative: it fogs).
+
+    The glass is held between its inside film (:func:`openev.physics.cabin.glass_film_W_m2K`, which
+    the defrost vents raise with the blower) and the exterior closures on its own tilt
+    (:func:`openev.physics.cabin.glazing_inner_K`); the sun on it is left out, so the margin errs on
+    the side of fogging.  ``x[..., 8]``, ``u_blow[...]``, ``d[..., 10]``.
+    """
+    x, d = np.asarray(x, dtype=float), np.asarray(d, dtype=float)
+    cab = p.cabin
+    t_glass = cabin.glazing_inner_K(x[..., 3], d[..., 1], d[..., 4], d[..., 7], cabin.glass_film_W_m2K(u_blow, cab),
+                                    cab.h_forced_W_m2K_per_m_s, p.body)
+    return moisture.fog_margin_K(t_glass, x[..., 7], d[..., 9])
+
+
+def relative_humidity_pct(x, d) -> np.ndarray:
+    """Relative humidity of the cabin air [%], capped at saturation (``x[..., 8]``, ``d[..., 10]``)."""
+    x, d = np.asarray(x, dtype=float), np.asarray(d, dtype=float)
+    return np.minimum(psychro.relative_humidity_pct(x[..., 3], x[..., 7], d[..., 9]), 100.0)
+
+
 def observe(x, p: PlantParams) -> np.ndarray:
     """Observed state ``[soc, t_batt_K, t_cab_K, co2_ppm]``; T_batt is capacity-weighted."""
     x = np.asarray(x, dtype=float)
@@ -188,8 +228,10 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
     ``battery``     heat stored in core + surface = (Q_gen + Q_hvac + P_pump - hA dT) dt
     ``cabin``       heat stored in air + interior + envelope = net gains of the cabin dt
     ``co2``         V dC = (n G - Q_fresh (C - C_amb)) dt
-    ``vehicle``     whole-vehicle first law: chemical energy + solar + occupants =
-                    traction + aux + heat stored + heat to ambient
+    ``water``       m_a dw = (n g + m_out (w_amb - w) - m_cond) dt
+    ``vehicle``     whole-vehicle first law: chemical energy + solar + occupants + the latent
+                    heat the evaporator's condensate releases = traction + aux + heat stored +
+                    heat to ambient
     Each residual is the imbalance, less the round-off floor of the stored quantity
     (``ULPS`` units in the last place of the state it updates: an error below the state's
     float64 resolution is round-off, not a violation), divided by the sum of the
@@ -200,6 +242,8 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
     d_core, d_surf = x_next[:, 1] - x[:, 1], x_next[:, 2] - x[:, 2]
     d_air, d_trim = x_next[:, 3] - x[:, 3], x_next[:, 4] - x[:, 4]
     d_co2, d_env = x_next[:, 5] - x[:, 5], x_next[:, 6] - x[:, 6]
+    d_w = x_next[:, 7] - x[:, 7]
+    m_a = cabin.dry_air_kg(cab)
 
     eps = ULPS * np.finfo(float).eps
 
@@ -225,7 +269,9 @@ def balance_residuals(x, x_next, f: dict[str, np.ndarray], d, p: PlantParams, dt
         "co2": rel(cab.volume_m3 * d_co2, -f["co2_gen_ppm_m3_s"] * dt_s,
                    f["m_fresh_kg_s"] / cab.rho_air_kg_m3 * (x[:, 5] - aq.co2_amb_ppm) * dt_s,
                    stored=cab.volume_m3 * x[:, 5]),
-        "vehicle": rel(e_chem, q_sol * dt_s, f["q_occ_W"] * dt_s,
+        "water": rel(m_a * d_w, -f["water_gen_kg_s"] * dt_s, f["m_cond_kg_s"] * dt_s,
+                     (f["m_fresh_kg_s"]) * (x[:, 7] - d[:, 8]) * dt_s, stored=m_a * x[:, 7]),
+        "vehicle": rel(e_chem, q_sol * dt_s, f["q_occ_W"] * dt_s, f["q_lat_W"] * dt_s,
                        -f["p_trac_W"] * dt_s, -p.vehicle.p_aux_W * np.ones_like(e_chem) * dt_s,
                        -s_batt, -s_cab, -f["q_hp_amb_W"] * dt_s, -f["q_batt_amb_W"] * dt_s, -q_cab_amb * dt_s,
                        stored=u_batt + u_cab),
@@ -243,13 +289,13 @@ class PythonPlant:
 
     def reset(self, x0) -> np.ndarray:
         self.x = np.asarray(x0, dtype=float).reshape(1, N_X).copy()
-        validate(self.x, np.zeros((1, N_U)), np.array([[0.0, 293.15, 0.0, 1.0, 283.15, 0.0, 0.0, 0.0]]))
+        validate(self.x, np.zeros((1, N_U)), np.array([[0.0, 293.15, 0.0, 1.0, 283.15, 0.0, 0.0, 0.0, 0.007, 101325.0]]))
         return self.x[0].copy()
 
     def advance(self, u, d_block) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Hold ``u`` over the rows of ``d_block`` (one per 1 s step).
 
-        Returns the states *after* each step ``[n, 7]`` and the flows *during* each step.
+        Returns the states *after* each step ``[n, 8]`` and the flows *during* each step.
         """
         if self.x is None:
             raise RuntimeError("call reset(x0) before advance()")

@@ -16,12 +16,13 @@ wrong), so a new scenario needs no code.  The format::
     [weather]                            # either fixed conditions ...
     t_amb_C = 35.0
     i_sol_W_m2 = 850.0
+    rh_pct = 40.0                        # the test's humidity; optional: p_kPa (default 101.325)
     # ... or a window of a TMY3 year: a bundled site, the path of any EPW or TMY3 CSV file, or a
     # file an installed package ships
     # site = "tampa" | "weather/my_city.epw" | "package:pvlib/data/723170TYA.CSV";  month = 7; ...
 
     [initial]                            # soc, t_batt_C, t_air_C, t_trim_C, co2_ppm, t_env_C (optional)
-    [cabin]                              # n_occ, t_set_C, met, clo, rh_pct (optional, 40)
+    [cabin]                              # n_occ, t_set_C, met, clo (the cabin's humidity is a state)
     [noise]                              # optional: the fields of Noise
 
 Relative paths are relative to the scenario file.  :meth:`Scenario.disturbances` and
@@ -45,17 +46,19 @@ import pandas as pd
 
 from . import data
 from .params import BodyParams, VehicleParams
-from .physics import body, exterior, roadload
+from .physics import body, exterior, psychro, roadload
 from .units import c_to_k
 from .vocabulary import STATES
 
 
 @dataclass(frozen=True)
 class FixedWeather:
-    """Constant ambient and solar load (e.g. the SC03 test: 35 degC, 850 W/m^2)."""
+    """Constant ambient, humidity and solar load (e.g. the SC03 test: 35 degC, 40 % RH, 850 W/m^2)."""
 
     t_amb_K: float
     i_sol_W_m2: float
+    rh_pct: float = 40.0
+    p_Pa: float = 101325.0
 
 
 @dataclass(frozen=True)
@@ -105,7 +108,6 @@ class Scenario:
     t_set_K: float
     met: float
     clo: float
-    rh_pct: float = 40.0
     noise: Noise = field(default_factory=Noise)
     heading_deg: float | None = None  # where the car's front faces (clockwise from north); None: averaged
     t_env0_K: float | None = None  # initial outer envelope; None: the interior's
@@ -135,7 +137,8 @@ class Scenario:
         """1 Hz disturbance frame: ``time_s, speed_m_s, p_trac_W, t_amb_K, i_sol_W_m2, n_occ`` and the
         exterior the body sees: ``t_sky_K``, ``q_glaz_W`` (solar power the glazing transmits),
         ``q_body_W`` (irradiance times area on the sunlit opaque body), ``v_air_m_s`` (air speed over
-        the body: wind and the vehicle's own speed).
+        the body: wind and the vehicle's own speed), ``w_amb`` (the outside air's humidity ratio,
+        from the weather file's dew point and pressure, or a fixed test's humidity) and ``p_amb_Pa``.
 
         The passing clouds of a seed scale the global irradiance and both solar sums alike; the
         sky temperature comes from the weather file's horizontal infrared radiation (a fixed-weather
@@ -156,21 +159,27 @@ class Scenario:
         clouds = 1.0 + nz.solar_rel * _ou(rng, n, nz.tau_s / 2)
         i_sol = np.maximum(i_sol * clouds, 0.0)
         t_sky = t_amb if isinstance(self.weather, FixedWeather) else ext["t_sky_K"]
+        w_amb, p_amb = ambient_humidity(self.weather, n)
+        # a seed's warmer or colder air keeps the file's dew point, capped at saturation
+        w_amb = np.minimum(w_amb, psychro.saturation_humidity_ratio(t_amb, p_amb)[0])
         v_seg, _ = roadload.segment_kinematics(v)
         return pd.DataFrame({"time_s": trace["time_s"].to_numpy(), "speed_m_s": v, "p_trac_W": p_trac,
                              "t_amb_K": t_amb, "i_sol_W_m2": i_sol, "n_occ": np.full(n, float(self.n_occ)),
                              "t_sky_K": t_sky, "q_glaz_W": np.maximum(ext["q_glaz_W"] * clouds, 0.0),
                              "q_body_W": np.maximum(ext["q_body_W"] * clouds, 0.0),
-                             "v_air_m_s": np.hypot(v_seg, ext["wind_m_s"])})
+                             "v_air_m_s": np.hypot(v_seg, ext["wind_m_s"]), "w_amb": w_amb, "p_amb_Pa": p_amb})
 
     def initial_state(self, seed: int) -> np.ndarray:
-        """Initial plant state ``x0`` (core = surface: a pack at rest is isothermal)."""
+        """Initial plant state ``x0`` (core = surface: a pack at rest is isothermal; the soaked cabin's
+        air holds the outside air's water, capped at saturation at its own temperature)."""
         rng = self.rng(seed, "initial")
         nz = self.noise
         dc, db = nz.x0_cabin_K * rng.standard_normal(), nz.x0_batt_K * rng.standard_normal()
         t_env0 = self.t_trim0_K if self.t_env0_K is None else self.t_env0_K
         x0 = np.array([self.soc0, self.t_batt0_K + db, self.t_batt0_K + db, self.t_air0_K + dc,
-                       self.t_trim0_K + dc, self.co2_0_ppm, t_env0 + dc])
+                       self.t_trim0_K + dc, self.co2_0_ppm, t_env0 + dc, 0.0])
+        w_amb, p_amb = ambient_humidity(self.weather, 1)
+        x0[7] = min(float(w_amb[0]), float(psychro.saturation_humidity_ratio(x0[3], p_amb[0])[0]))
         assert len(x0) == len(STATES)
         return x0
 
@@ -212,6 +221,19 @@ def exterior_base(weather, n: int, heading_deg, body_params: BodyParams) -> dict
             "q_glaz_W": np.interp(t, coarse, q_glaz), "q_body_W": np.interp(t, coarse, q_body)}
 
 
+@lru_cache(maxsize=64)
+def ambient_humidity(weather, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The outside air's humidity ratio [kg/kg] and the barometric pressure [Pa] over ``n`` 1 s samples:
+    a fixed test's relative humidity at its temperature, or the weather file's dew point and pressure."""
+    if isinstance(weather, FixedWeather):
+        p = np.full(n, weather.p_Pa)
+        p_w = weather.rh_pct / 100.0 * psychro.saturation_pressure_Pa(weather.t_amb_K)
+        return np.full(n, float(psychro.humidity_ratio(p_w, weather.p_Pa))), p
+    w = data.weather_window(weather.site, weather.month, weather.day, weather.start_hour, float(max(n - 1, 1)))
+    p = w["p_Pa"].to_numpy()[:n]
+    return psychro.humidity_ratio(psychro.saturation_pressure_Pa(w["t_dew_K"].to_numpy()[:n]), p), p
+
+
 def _ou(rng: np.random.Generator, n: int, tau_s: float) -> np.ndarray:
     """Unit-variance Ornstein–Uhlenbeck path at 1 s steps, started from its stationary law."""
     a = np.exp(-1.0 / tau_s)
@@ -233,8 +255,8 @@ _TOP = {"key": str, "label": str, "description": str, "cycles": list, "heading_d
         "initial": dict, "cabin": dict, "noise": dict}
 _INITIAL = {"soc": (0.0, 1.0), "t_batt_C": (-60.0, 90.0), "t_air_C": (-60.0, 90.0), "t_trim_C": (-60.0, 100.0),
             "co2_ppm": (300.0, 5000.0), "t_env_C": (-60.0, 110.0)}
-_CABIN = {"n_occ": (0, 9), "t_set_C": (10.0, 35.0), "met": (0.8, 4.0), "clo": (0.0, 2.0), "rh_pct": (0.0, 100.0)}
-_FIXED = {"t_amb_C": (-60.0, 60.0), "i_sol_W_m2": (0.0, 1400.0)}
+_CABIN = {"n_occ": (0, 9), "t_set_C": (10.0, 35.0), "met": (0.8, 4.0), "clo": (0.0, 2.0)}
+_FIXED = {"t_amb_C": (-60.0, 60.0), "i_sol_W_m2": (0.0, 1400.0), "rh_pct": (0.0, 100.0), "p_kPa": (50.0, 110.0)}
 _TMY = {"site": None, "month": (1, 12), "day": (1, 31), "start_hour": (0.0, 24.0)}
 
 
@@ -322,11 +344,15 @@ def from_file(path) -> Scenario:
                              _number(path, "weather.day", w["day"], _TMY["day"], integer=True),
                              float(_number(path, "weather.start_hour", w["start_hour"], _TMY["start_hour"])))
     else:
-        w = _table(path, raw, "weather", _FIXED)
-        weather = FixedWeather(c_to_k(float(_number(path, "weather.t_amb_C", w["t_amb_C"], _FIXED["t_amb_C"]))).item(),
-                               float(_number(path, "weather.i_sol_W_m2", w["i_sol_W_m2"], _FIXED["i_sol_W_m2"])))
+        w = _table(path, raw, "weather", _FIXED, optional=("p_kPa",))
+        num = lambda k: float(_number(path, f"weather.{k}", w[k], _FIXED[k]))  # noqa: E731
+        weather = FixedWeather(c_to_k(num("t_amb_C")).item(), num("i_sol_W_m2"), num("rh_pct"),
+                               1e3 * num("p_kPa") if "p_kPa" in w else 101325.0)
     ini = _table(path, raw, "initial", _INITIAL, optional=("t_env_C",))
-    cab = _table(path, raw, "cabin", _CABIN, optional=("rh_pct",))
+    if isinstance(raw.get("cabin"), dict) and "rh_pct" in raw["cabin"]:
+        raise ScenarioFileError(f"{path}: field 'cabin.rh_pct' is gone: the cabin's humidity is a state of the plant "
+                                "now; give the outside air's as 'weather.rh_pct' (fixed weather) or use a weather file")
+    cab = _table(path, raw, "cabin", _CABIN)
     val = {f"initial.{k}": _number(path, f"initial.{k}", ini[k], b) for k, b in _INITIAL.items() if k in ini}
     val |= {f"cabin.{k}": _number(path, f"cabin.{k}", cab[k], b, integer=(k == "n_occ"))
             for k, b in _CABIN.items() if k in cab}
@@ -350,7 +376,7 @@ def from_file(path) -> Scenario:
                     t_trim0_K=c_to_k(float(val["initial.t_trim_C"])).item(), co2_0_ppm=float(val["initial.co2_ppm"]),
                     n_occ=int(val["cabin.n_occ"]), t_set_K=c_to_k(float(val["cabin.t_set_C"])).item(),
                     met=float(val["cabin.met"]), clo=float(val["cabin.clo"]),
-                    rh_pct=float(val.get("cabin.rh_pct", 40.0)), noise=noise,
+                    noise=noise,
                     heading_deg=heading,
                     t_env0_K=c_to_k(float(val["initial.t_env_C"])).item() if "initial.t_env_C" in val else None)
 

@@ -4,17 +4,19 @@ This is the bottom layer of the library (it imports nothing of ``openev``).  The
 plant, the FMU's variable table, the prediction models, the controllers and every table
 use these names::
 
-    state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm, t_env_K]
+    state        x = [soc, t_core_K, t_surf_K, t_air_K, t_trim_K, co2_ppm, t_env_K, w_cab]
     input        u = [u_comp, u_blow, u_pump, f_fresh, s_batt]       each in [0, 1]
-    disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ, t_sky_K, q_glaz_W, q_body_W, v_air_m_s]
+    disturbance  d = [p_trac_W, t_amb_K, i_sol_W_m2, n_occ, t_sky_K, q_glaz_W, q_body_W, v_air_m_s,
+                      w_amb, p_amb_Pa]
 
-(the outer envelope ``t_env_K`` and the exterior disturbances were appended, so the older
-indices stay what they were)
+(the outer envelope ``t_env_K``, the exterior disturbances and the humidity -- the cabin air's
+humidity ratio ``w_cab`` and the outside air's ``w_amb``, kg of water per kg of dry air, and the
+barometric pressure ``p_amb_Pa`` -- were appended, so the older indices stay what they were)
     observed     y = [soc, t_batt_K, t_cab_K, co2_ppm]
 
 Interfaces
 ----------
-:class:`PredictionModel`  ``predict(x[B, 6], u[B, 5], d[B, 4]) -> x_next[B, 6]``, one
+:class:`PredictionModel`  ``predict(x[B, 8], u[B, 5], d[B, 10]) -> x_next[B, 8]``, one
                           control step of :data:`CONTROL_DT_S` seconds
 :class:`Controller`       ``act(observation, forecast) -> u[5]``
 :class:`Observation`      what a controller sees at a control instant, with named fields
@@ -28,9 +30,10 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-STATES = ("soc", "t_core_K", "t_surf_K", "t_air_K", "t_trim_K", "co2_ppm", "t_env_K")
+STATES = ("soc", "t_core_K", "t_surf_K", "t_air_K", "t_trim_K", "co2_ppm", "t_env_K", "w_cab")
 INPUTS = ("u_comp", "u_blow", "u_pump", "f_fresh", "s_batt")
-DISTURBANCES = ("p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ", "t_sky_K", "q_glaz_W", "q_body_W", "v_air_m_s")
+DISTURBANCES = ("p_trac_W", "t_amb_K", "i_sol_W_m2", "n_occ", "t_sky_K", "q_glaz_W", "q_body_W", "v_air_m_s",
+                "w_amb", "p_amb_Pa")
 OBSERVED = ("soc", "t_batt_K", "t_cab_K", "co2_ppm")
 N_X, N_U, N_D = len(STATES), len(INPUTS), len(DISTURBANCES)
 TEMPS = [1, 2, 3, 4, 6]  # the temperature columns of the state (t_core, t_surf, t_air, t_trim, t_env)
@@ -38,10 +41,10 @@ TEMPS = [1, 2, 3, 4, 6]  # the temperature columns of the state (t_core, t_surf,
 # physically admissible ranges (inclusive): what the plant, the FMU and the input checks accept
 STATE_RANGE = {"soc": (0.0, 1.0), "t_core_K": (200.0, 400.0), "t_surf_K": (200.0, 400.0),
                "t_air_K": (200.0, 400.0), "t_trim_K": (200.0, 400.0), "co2_ppm": (0.0, 1e5),
-               "t_env_K": (200.0, 400.0)}
+               "t_env_K": (200.0, 400.0), "w_cab": (0.0, 0.1)}
 DISTURBANCE_RANGE = {"p_trac_W": (-5e5, 5e5), "t_amb_K": (200.0, 340.0), "i_sol_W_m2": (0.0, 1500.0),
                      "n_occ": (0.0, 9.0), "t_sky_K": (150.0, 340.0), "q_glaz_W": (0.0, 1e4), "q_body_W": (0.0, 5e4),
-                     "v_air_m_s": (0.0, 100.0)}
+                     "v_air_m_s": (0.0, 100.0), "w_amb": (0.0, 0.05), "p_amb_Pa": (5e4, 1.1e5)}
 
 DT_S = 1.0  # the plant's integration step [s]
 CONTROL_DT_S = 10.0  # the control step shared by every controller, prediction model and the MPC [s]
@@ -49,7 +52,7 @@ SUBSTEPS = int(round(CONTROL_DT_S / DT_S))  # plant steps per control step
 
 # the per-step flows an episode records (columns of its frame), from :func:`openev.plant.flows`
 FLOW_COLUMNS = ("p_comp_W", "p_blow_W", "p_pump_W", "p_hvac_W", "p_unmet_W", "p_brake_W", "i_A", "q_gen_W",
-                "q_cab_hvac_W", "q_batt_hvac_W", "cop")
+                "q_cab_hvac_W", "q_batt_hvac_W", "cop", "q_lat_W", "m_cond_kg_s")
 
 
 @dataclass(frozen=True)
@@ -116,7 +119,7 @@ class Controller(Protocol):
 
 @runtime_checkable
 class PredictionModel(Protocol):
-    """``predict(x[B, 6], u[B, 5], d[B, 4]) -> x_next[B, 6]`` one control step ahead."""
+    """``predict(x[B, 8], u[B, 5], d[B, 10]) -> x_next[B, 8]`` one control step ahead."""
 
     name: str
 

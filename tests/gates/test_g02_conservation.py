@@ -1,20 +1,22 @@
-"""G02 conservation: the plant closes its energy, charge (SOC) and CO2 balances each step to
+"""G02 conservation: the plant closes its energy, charge (SOC), CO2 and water balances each step to
 round-off (relative 1e-9) in the discrete scheme (the cabin's with the envelope's storage and its
-exchange with sky, ground and outside air), and no admissible input gives NaN/inf."""
+exchange with sky, ground and outside air; the water's with the occupants, the outside air and the
+evaporator's condensate, whose latent heat the whole-vehicle balance carries), and no admissible
+input gives NaN/inf."""
 
 import numpy as np
 
 from openev import control, episode, plant, scenarios, vocabulary
 from openev.params import PlantParams
 
-CLAIM = "plant closes energy, charge and CO2 balances each step; no NaN/inf for admissible inputs"
+CLAIM = "plant closes energy, charge, CO2 and water balances each step; no NaN/inf for admissible inputs"
 TOL = 1e-9
 N_FUZZ = 20_000
 
 
 def _fuzz(rng, n):
-    lo = np.array([0.05, 233.15, 233.15, 233.15, 233.15, 350.0, 233.15])
-    hi = np.array([0.95, 343.15, 343.15, 353.15, 363.15, 8000.0, 363.15])
+    lo = np.array([0.05, 233.15, 233.15, 233.15, 233.15, 350.0, 233.15, 1e-4])
+    hi = np.array([0.95, 343.15, 343.15, 353.15, 363.15, 8000.0, 363.15, 0.03])
     x = rng.uniform(lo, hi, (n, len(vocabulary.STATES)))
     u = rng.uniform(0.0, 1.0, (n, 5))
     # a quarter of the commands sit exactly on the bounds of [0, 1]
@@ -25,7 +27,8 @@ def _fuzz(rng, n):
                          rng.integers(0, 5, n).astype(float),
                          t_amb - rng.uniform(0.0, 40.0, n),  # a sky up to 40 K colder than the air
                          rng.uniform(0.0, 1500.0, n), rng.uniform(0.0, 8000.0, n),  # sun through glazing, on body
-                         rng.uniform(0.0, 40.0, n)])  # air speed over the body
+                         rng.uniform(0.0, 40.0, n),  # air speed over the body
+                         rng.uniform(1e-4, 0.03, n), rng.uniform(6e4, 1.05e5, n)])  # outside humidity, pressure
     return x, u, d
 
 
@@ -75,6 +78,11 @@ def test_balance_check_detects_a_broken_step():
     broken = x1.copy()
     broken[:, 0] -= 1e-9  # a SOC error of 0.2 mAs (a 60 Ah pack stores 216 000 As)
     assert plant.balance_residuals(x, broken, f, d, p)["charge"].min() > 1e-9
+    broken = x1.copy()
+    broken[:, 7] += f["m_cond_kg_s"] / (p.cabin.volume_m3 * p.cabin.rho_air_kg_m3)  # a step that keeps the condensate
+    wet = f["m_cond_kg_s"] > 1e-6
+    assert wet.sum() > 10
+    assert plant.balance_residuals(x, broken, f, d, p)["water"][wet].min() > 1e-6
 
 
 def test_episode_frame_is_finite_for_all_scenarios():

@@ -1,5 +1,5 @@
-"""G08 surrogate: out of distribution (36-45 degC, US06), the committed Sci-ML model's CO2 and
-SOC rollouts obey the nominal conservation laws exactly (<= 1e-9 relative) and its 40-step
+"""G08 surrogate: out of distribution (36-45 degC, US06), the committed Sci-ML model's CO2,
+SOC and water rollouts obey the nominal conservation laws exactly (<= 1e-9 relative) and its 40-step
 rollout RMSE beats black-box and Koopman on every observed state."""
 
 import numpy as np
@@ -9,7 +9,7 @@ from openev import models, vocabulary
 from openev.models import training as st
 from openev.params import PlantParams
 
-CLAIM = "Sci-ML exact on CO2/SOC and better than black-box and Koopman on every state (OOD, 40 steps)"
+CLAIM = "Sci-ML exact on CO2/SOC/water and better than black-box and Koopman on every state (OOD, 40 steps)"
 TOL_REL = 1e-9
 P = PlantParams()
 
@@ -26,10 +26,11 @@ def scores():
 
 def test_sciml_is_exact_on_the_conserved_quantities(gate, scores):
     s = scores.loc["sciml"]
-    worst = max(s["soc_vs_law_rel"], s["co2_vs_law_rel"])
-    ok = gate("G08", "Sci-ML SOC/CO2 vs nominal charge and CO2 balances, max relative", CLAIM,
-              f"SOC {s['soc_vs_law_rel']:.1e}, CO2 {s['co2_vs_law_rel']:.1e} (vs plant: SOC "
-              f"{s['soc_vs_plant_rel']:.1e}, CO2 {s['co2_vs_plant_rel']:.1e})", f"<= {TOL_REL:g}", worst <= TOL_REL)
+    worst = max(s["soc_vs_law_rel"], s["co2_vs_law_rel"], s["water_vs_law_rel"])
+    ok = gate("G08", "Sci-ML SOC/CO2/water vs nominal charge, CO2 and water balances, max relative", CLAIM,
+              f"SOC {s['soc_vs_law_rel']:.1e}, CO2 {s['co2_vs_law_rel']:.1e}, water {s['water_vs_law_rel']:.1e} "
+              f"(vs plant: SOC {s['soc_vs_plant_rel']:.1e}, CO2 {s['co2_vs_plant_rel']:.1e}, water "
+              f"{s['water_vs_plant_rel']:.1e})", f"<= {TOL_REL:g}", worst <= TOL_REL)
     assert ok
 
 

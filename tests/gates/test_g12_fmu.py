@@ -15,6 +15,7 @@ CLAIM = "the FMU passes FMPy validation; on the FMU plant all six scenarios run 
 P = PlantParams()
 TOL_CABIN_K, TOL_BATT_K = 0.10, 0.05
 TOL_CO2_PPM = 1.0  # RK4 (FMU) vs explicit Euler (plant) on the same CO2 balance
+TOL_W_G_KG = 0.05  # the cabin air's humidity ratio, FMU vs 8-node reference (~0.3 % RH at 25 degC)
 
 
 def test_fmu_builds_reproducibly_and_validates(gate, tmp_path):
@@ -33,9 +34,11 @@ def test_fmu_agrees_with_the_python_references_open_loop(gate):
     cab = xc.loc["cabin air vs 8-node reference", "rmse"]
     bat = xc.loc["pack temperature vs two-state plant", "rmse"]
     co2 = xc.loc["CO2 vs plant", "max_abs"]
-    ok = gate("G12", "open loop, FMU vs Python: cabin air / pack temperature RMSE, CO2 max", CLAIM,
-              f"{cab:.4f} K / {bat:.4f} K / {co2:.2f} ppm", f"<= {TOL_CABIN_K} K / <= {TOL_BATT_K} K / <= {TOL_CO2_PPM} ppm",
-              cab <= TOL_CABIN_K and bat <= TOL_BATT_K and co2 <= TOL_CO2_PPM)
+    w = xc.loc["humidity ratio vs 8-node reference", "max_abs"]
+    ok = gate("G12", "open loop, FMU vs Python: cabin air / pack temperature RMSE, CO2 max, humidity ratio max", CLAIM,
+              f"{cab:.4f} K / {bat:.4f} K / {co2:.2f} ppm / {w:.4f} g/kg",
+              f"<= {TOL_CABIN_K} K / <= {TOL_BATT_K} K / <= {TOL_CO2_PPM} ppm / <= {TOL_W_G_KG} g/kg",
+              cab <= TOL_CABIN_K and bat <= TOL_BATT_K and co2 <= TOL_CO2_PPM and w <= TOL_W_G_KG)
     assert ok
 
 

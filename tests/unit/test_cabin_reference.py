@@ -10,9 +10,9 @@ from openev.vocabulary import DISTURBANCES
 P = PlantParams()
 
 
-def _d(n, t_amb=305.0, sol=700.0, occ=2.0, t_sky=None, q_glaz=300.0, q_body=1500.0, v_air=0.0):
+def _d(n, t_amb=305.0, sol=700.0, occ=2.0, t_sky=None, q_glaz=300.0, q_body=1500.0, v_air=0.0, w_amb=0.012):
     row = {"p_trac_W": 0.0, "t_amb_K": t_amb, "i_sol_W_m2": sol, "n_occ": occ, "t_sky_K": t_amb if t_sky is None else t_sky,
-           "q_glaz_W": q_glaz, "q_body_W": q_body, "v_air_m_s": v_air}
+           "q_glaz_W": q_glaz, "q_body_W": q_body, "v_air_m_s": v_air, "w_amb": w_amb, "p_amb_Pa": 101325.0}
     return np.tile([row[k] for k in DISTURBANCES], (n, 1))
 
 
@@ -23,11 +23,25 @@ def _case(u, n=600, t0=(318.0, 325.0, 330.0), **kw):
 def test_scalar_plant_cabin_is_the_plant():
     c = _case((0.7, 0.8, 0.0, 0.3, 0.2), t_sky=290.0, v_air=12.0)
     three = rc.simulate_plant_cabin(c.u, c.d, c.t0_air_K, c.t0_trim_K, c.t0_env_K, P)
-    x = np.array([[0.8, 300.0, 300.0, c.t0_air_K, c.t0_trim_K, 420.0, c.t0_env_K]])
+    x = np.array([[0.8, 300.0, 300.0, c.t0_air_K, c.t0_trim_K, 420.0, c.t0_env_K, 0.012]])
+    latent = 0.0
     for k in range(len(c.u)):
-        x = plant.step(x, c.u[k:k + 1], c.d[k:k + 1], P)
+        x, f = plant.step(x, c.u[k:k + 1], c.d[k:k + 1], P, with_flows=True)
+        latent += f["q_lat_W"][0]
+    assert latent > 0.0  # a wet coil: the sensible heat the cabin sees is what the condensate leaves
     # the same balance functions in the same order: equal to rounding
     np.testing.assert_allclose(three[-1], x[0, [3, 4, 6]], rtol=0, atol=1e-9)
+
+
+def test_reference_carries_the_plants_water_balance():
+    """The 8-node reference's humidity ratio (one well-mixed volume) against the plant's on a wet-coil pull-down."""
+    c = _case((0.7, 0.8, 0.0, 0.3, 0.2), n=900, w_amb=0.016)
+    _, w_ref = rc.simulate_8node(c.u, c.d, c.t0_air_K, c.t0_trim_K, P, t0_env_K=c.t0_env_K, w0=0.016, water=True)
+    x = np.array([[0.8, 300.0, 300.0, c.t0_air_K, c.t0_trim_K, 420.0, c.t0_env_K, 0.016]])
+    for k in range(len(c.u)):
+        x = plant.step(x, c.u[k:k + 1], c.d[k:k + 1], P)
+    assert w_ref[-1] < 0.0155 and x[0, 7] < 0.0155  # both dried by the coil
+    assert abs(w_ref[-1] - x[0, 7]) < 5e-4  # the cabins differ in temperature (and so in the coil), not in the balance
 
 
 def test_reference_totals_symmetry_and_outside_faces():

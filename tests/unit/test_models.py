@@ -9,10 +9,10 @@ from openev.params import PlantParams
 from openev.physics import heatpump
 
 P = PlantParams()
-X = np.array([[0.8, 305.0, 303.0, 318.0, 325.0, 900.0, 330.0], [0.5, 290.0, 290.0, 268.0, 268.0, 700.0, 266.0]])
+X = np.array([[0.8, 305.0, 303.0, 318.0, 325.0, 900.0, 330.0, 0.012], [0.5, 290.0, 290.0, 268.0, 268.0, 700.0, 266.0, 0.003]])
 U = np.array([[0.9, 0.8, 0.7, 0.3, 0.4], [0.6, 0.5, 0.2, 0.5, 0.2]])
-D = np.array([[15e3, 308.15, 800.0, 2.0, 290.0, 300.0, 1800.0, 12.0],
-              [5e3, 263.15, 100.0, 1.0, 240.0, 40.0, 250.0, 8.0]])
+D = np.array([[15e3, 308.15, 800.0, 2.0, 290.0, 300.0, 1800.0, 12.0, 0.014, 101325.0],
+              [5e3, 263.15, 100.0, 1.0, 240.0, 40.0, 250.0, 8.0, 0.0015, 83000.0]])
 TEMPS = vocabulary.TEMPS
 
 
@@ -80,23 +80,23 @@ def _sciml(ds, seed=0):
     x, u, d, xn = ds.pairs()
     nom = models.Nominal(P, cop_coeffs=(2.5, -0.05, 2.8, 0.02))
     nt = len(TEMPS)
-    net = MLP((20, 8, nt + 2), seed=seed, skip=True)
+    net = MLP((23, 8, nt + 2), seed=seed, skip=True)
     for w in net.weights:
         w += 0.5  # a non-trivial (untrained) correction
     z = models.features(x, u, d)
     return models.SciML(nom, net, Scaler.fit(z), Scaler(np.zeros(nt), np.ones(nt))), nom
 
 
-def test_sciml_leaves_soc_and_co2_to_the_nominal_balances(small):
+def test_sciml_leaves_soc_co2_and_water_to_the_nominal_balances(small):
     m, nom = _sciml(small)
     x0, u, d, _ = small.windows(20)
     xs = models.rollout(m, x0, u, d)
-    for k in range(20):  # every step: SOC and CO2 are the nominal law applied to the model's own state
+    for k in range(20):  # every step: SOC, CO2 and water are the nominal law applied to the model's own state
         law = nom.predict(xs[:, k], u[:, k], d[:, k])
-        np.testing.assert_array_equal(xs[:, k + 1, [0, 5]], law[:, [0, 5]])
+        np.testing.assert_array_equal(xs[:, k + 1, [0, 5, 7]], law[:, [0, 5, 7]])
     assert np.abs(xs[:, 1:][..., TEMPS] - rollout_nominal(nom, x0, u, d)[:, 1:][..., TEMPS]).max() > 1e-3
     pen = checks.physics_penalties(xs, u, d, P)
-    assert pen == {"co2_below_ambient": 0.0, "soc_wrong_sign": 0.0}
+    assert pen == {"co2_below_ambient": 0.0, "water_negative": 0.0, "soc_wrong_sign": 0.0}
 
 
 def rollout_nominal(nom, x0, u, d):
@@ -107,19 +107,22 @@ def test_physics_penalties_catch_violations():
     xs = np.tile(X[:1, None], (1, 3, 1))
     xs[0, 2, 5] = 300.0  # CO2 120 ppm below ambient
     xs[0, 2, 0] += 1e-3  # SOC rising while the pack discharges
+    xs[0, 1, 7] = -1e-3  # a negative humidity ratio
     pen = checks.physics_penalties(xs, np.tile(U[:1, None], (1, 2, 1)), np.tile(D[:1, None], (1, 2, 1)), P)
     assert pen["co2_below_ambient"] == pytest.approx(120.0 ** 2 / 2)
     assert pen["soc_wrong_sign"] == pytest.approx(1e-6 / 2)
+    assert pen["water_negative"] == pytest.approx(1e-6 / 2)
 
 
 def test_koopman_recovers_a_linear_system_exactly():
     rng = np.random.default_rng(0)
     x = np.column_stack([rng.uniform(0.3, 0.9, 400), rng.uniform(280, 320, (400, 4)), rng.uniform(500, 2000, 400),
-                         rng.uniform(280, 330, 400)])
+                         rng.uniform(280, 330, 400), rng.uniform(0.001, 0.02, 400)])
     u = rng.uniform(0, 1, (400, 5))
-    d = rng.uniform(0, 1, (400, 8)) * [1e4, 30, 800, 4, 40, 400, 2000, 30] + [0, 270, 0, 0, 240, 0, 0, 0]
-    A = np.eye(7) * 0.95
-    xn = x @ A.T + 0.01 * u @ rng.standard_normal((5, 7)) + 0.001 * d @ rng.standard_normal((8, 7))
+    d = (rng.uniform(0, 1, (400, 10)) * [1e4, 30, 800, 4, 40, 400, 2000, 30, 0.02, 2e4]
+         + [0, 270, 0, 0, 240, 0, 0, 0, 0.0005, 8e4])
+    A = np.eye(8) * 0.95
+    xn = x @ A.T + 0.01 * u @ rng.standard_normal((5, 8)) + 0.001 * d @ rng.standard_normal((10, 8))
     dct = models.Dictionary("poly", 2, Scaler.fit(x))
     m = models.Koopman.fit(dct, Scaler.fit(d), False, x, u, d, xn, ridge=1e-12)
     np.testing.assert_allclose(m.predict(x[:50], u[:50], d[:50]), xn[:50], rtol=1e-7)

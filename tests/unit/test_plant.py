@@ -6,8 +6,8 @@ from openev.params import PlantParams
 from openev.physics import body, exterior
 
 P = PlantParams()
-X = np.array([0.8, 305.0, 303.0, 318.0, 325.0, 900.0, 330.0])
-D = np.array([15e3, 308.15, 800.0, 2.0, 290.0, 300.0, 1800.0, 12.0])  # ..., t_sky, q_glaz, q_body, v_air
+X = np.array([0.8, 305.0, 303.0, 318.0, 325.0, 900.0, 330.0, 0.012])
+D = np.array([15e3, 308.15, 800.0, 2.0, 290.0, 300.0, 1800.0, 12.0, 0.014, 101325.0])  # ..., t_sky, q_glaz, q_body, v_air, w_amb, p
 
 
 def test_cabin_and_co2_derivative_by_hand_with_hvac_off():
@@ -58,8 +58,8 @@ def test_capacity_split_moves_cooling_between_cabin_and_battery():
 
 
 def test_heating_mode_below_switch():
-    d = np.array([5e3, 263.15, 0.0, 1.0, 250.0, 0.0, 0.0, 10.0])
-    x = np.array([0.8, 263.15, 263.15, 263.15, 263.15, 420.0, 263.15])
+    d = np.array([5e3, 263.15, 0.0, 1.0, 250.0, 0.0, 0.0, 10.0, 0.0015, 101325.0])
+    x = np.array([0.8, 263.15, 263.15, 263.15, 263.15, 420.0, 263.15, 0.0015])
     _, f = plant.step(x, np.array([1.0, 1.0, 1.0, 0.0, 0.3]), d, P, with_flows=True)
     assert f["cooling"][0] == 0.0 and f["q_cab_hvac_W"][0] > 0 and f["q_batt_hvac_W"][0] > 0
     assert f["p_comp_W"][0] == P.heat_pump.p_heat_max_W
@@ -67,9 +67,9 @@ def test_heating_mode_below_switch():
 
 def test_batch_equals_rows():
     rng = np.random.default_rng(1)
-    xs = X + rng.normal(0, [0.05, 3, 3, 5, 5, 200, 5], (64, 7))
+    xs = X + rng.normal(0, [0.05, 3, 3, 5, 5, 200, 5, 0.001], (64, 8))
     us = rng.uniform(0, 1, (64, 5))
-    ds = np.abs(D + rng.normal(0, [5e3, 5, 100, 0, 5, 50, 200, 3], (64, 8)))
+    ds = np.abs(D + rng.normal(0, [5e3, 5, 100, 0, 5, 50, 200, 3, 0.001, 1e3], (64, 10)))
     batch = plant.step(xs, us, ds, P)
     rows = np.vstack([plant.step(xs[i], us[i], ds[i], P) for i in range(64)])
     np.testing.assert_array_equal(batch, rows)
@@ -86,21 +86,25 @@ def test_bad_commands_raise(bad_u, match):
 
 def test_bad_states_and_shapes_raise():
     with pytest.raises(ValueError, match="t_air_K.*NaN"):
-        plant.step(np.where(np.arange(7) == 3, np.nan, X), np.zeros(5), D, P)
+        plant.step(np.where(np.arange(8) == 3, np.nan, X), np.zeros(5), D, P)
     with pytest.raises(ValueError, match="shape"):
         plant.step(X[:6], np.zeros(5), D, P)
     with pytest.raises(ValueError, match="kelvin"):
-        plant.step(np.array([0.5, 25.0, 25.0, 25.0, 25.0, 420.0, 25.0]), np.zeros(5), D, P)
+        plant.step(np.array([0.5, 25.0, 25.0, 25.0, 25.0, 420.0, 25.0, 0.01]), np.zeros(5), D, P)
     with pytest.raises(ValueError, match="kelvin"):  # a sky temperature in Celsius
-        plant.step(X, np.zeros(5), np.where(np.arange(8) == 4, -10.0, D), P)
+        plant.step(X, np.zeros(5), np.where(np.arange(10) == 4, -10.0, D), P)
     with pytest.raises(ValueError, match="non-negative"):
-        plant.step(X, np.zeros(5), np.where(np.arange(8) == 6, -1.0, D), P)
+        plant.step(X, np.zeros(5), np.where(np.arange(10) == 6, -1.0, D), P)
+    with pytest.raises(ValueError, match="non-negative"):  # a humidity ratio below zero
+        plant.step(X, np.zeros(5), np.where(np.arange(10) == 8, -1e-3, D), P)
+    with pytest.raises(ValueError, match="p_amb_Pa.*outside"):  # a pressure in kPa
+        plant.step(X, np.zeros(5), np.where(np.arange(10) == 9, 101.3, D), P)
 
 
 def test_parked_hot_soak_reaches_its_steady_state():
     # HVAC off, constant sun and sky: the cabin settles where the envelope's exterior takes what the sun brings
-    x = np.array([[0.8, 308.15, 308.15, 308.15, 308.15, 420.0, 308.15]])
-    d = np.array([[0.0, 308.15, 850.0, 0.0, 295.0, 350.0, 2000.0, 2.0]])
+    x = np.array([[0.8, 308.15, 308.15, 308.15, 308.15, 420.0, 308.15, 0.01]])
+    d = np.array([[0.0, 308.15, 850.0, 0.0, 295.0, 350.0, 2000.0, 2.0, 0.01, 101325.0]])
     for _ in range(4000):  # 80 000 s at 20 s steps (stable: the air node's time constant is ~150 s)
         x = plant.step(x, np.zeros((1, 5)), d, P, dt_s=20.0, check=False)
     c, bp = P.cabin, P.body

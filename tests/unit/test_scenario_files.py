@@ -15,6 +15,7 @@ cycles = ["udds"]
 [weather]
 t_amb_C = 30.0
 i_sol_W_m2 = 500.0
+rh_pct = 40.0
 [initial]
 soc = 0.8
 t_batt_C = 25.0
@@ -43,7 +44,7 @@ def test_the_paper_scenarios_are_files():
 
 def test_a_file_scenario_runs_like_a_bundled_one(tmp_path):
     sc = scenarios.get(str(write(tmp_path, GOOD)))
-    assert sc.key == "mine" and sc.t_air0_K == pytest.approx(303.15) and sc.rh_pct == 40.0
+    assert sc.key == "mine" and sc.t_air0_K == pytest.approx(303.15) and sc.weather.rh_pct == 40.0
     d = sc.disturbances(0)
     assert len(d) == len(data.load_cycle("udds")) and np.isfinite(d.p_trac_W).all()
 
@@ -56,9 +57,9 @@ def test_a_file_scenario_runs_like_a_bundled_one(tmp_path):
     (("co2_ppm = 420.0\n", ""), r"missing field initial.'co2_ppm'"),
     (('cycles = ["udds"]', 'cycles = ["nedc"]'), r"unknown cycle 'nedc'"),
     (('cycles = ["udds"]', 'cycles = ["nowhere.csv"]'), r"'nowhere.csv' is not a file"),
-    (("t_amb_C = 30.0\ni_sol_W_m2 = 500.0", 'site = "mars"\nmonth = 7\nday = 1\nstart_hour = 9.0'),
+    (("t_amb_C = 30.0\ni_sol_W_m2 = 500.0\nrh_pct = 40.0", 'site = "mars"\nmonth = 7\nday = 1\nstart_hour = 9.0'),
      r"'weather.site': unknown site 'mars'"),
-    (("t_amb_C = 30.0\ni_sol_W_m2 = 500.0", 'site = "golden"\nmonth = 13\nday = 1\nstart_hour = 9.0'),
+    (("t_amb_C = 30.0\ni_sol_W_m2 = 500.0\nrh_pct = 40.0", 'site = "golden"\nmonth = 13\nday = 1\nstart_hour = 9.0'),
      r"'weather.month' = 13 is outside"),
     (('key = "mine"', 'key = "my trip"'), r"'key' must be a non-empty name without spaces"),
     (("[cabin]", "[cabins]"), r"unknown field 'cabins'"),
@@ -83,7 +84,7 @@ def test_any_epw_and_csv_cycle_by_path_and_their_content_in_the_key(tmp_path):
     shutil.copy(data.epw_path("tampa"), epw)
     (tmp_path / "trip.csv").write_text("time_s,speed_m_s\n" + "".join(f"{t},{min(t, 10) * 1.0}\n" for t in range(30))
                                       + "30,0.0\n")
-    text = GOOD.replace("t_amb_C = 30.0\ni_sol_W_m2 = 500.0", 'site = "city.epw"\nmonth = 7\nday = 15\nstart_hour = 15.0')
+    text = GOOD.replace("t_amb_C = 30.0\ni_sol_W_m2 = 500.0\nrh_pct = 40.0", 'site = "city.epw"\nmonth = 7\nday = 15\nstart_hour = 15.0')
     text = text.replace('cycles = ["udds"]', 'cycles = ["trip.csv", "udds"]')
     spec = str(write(tmp_path, text))
     sc = scenarios.get(spec)

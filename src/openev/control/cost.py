@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import plant
 from ..params import PlantParams
 from ..physics import air, battery, comfort, heatpump
 from ..units import J_PER_KWH, c_to_k
@@ -30,6 +31,8 @@ class CostWeights:
     ``co2``      per unit of rebreathed fraction (the health dose) plus ``co2_viol`` per
                  (100 ppm)^2 above ``co2_soft_ppm`` (keeps the peak down)
     ``move``     per ||u_k - u_{k-1}||^2
+    ``fog``      per K^2 of predicted fog margin below the shield's ``fog_guard_K`` (on the
+                 PMV steps; the shield's G4 is the hard guard, this lets the plan see it coming)
 
     The values were chosen on development seeds 100-104, disjoint from the evaluation seeds
     0-14 (:data:`openev.experiments.DESIGN_STEPS` records the selection, ``make design`` reruns
@@ -51,16 +54,17 @@ class CostWeights:
     co2_viol: float = 2.0
     co2_soft_ppm: float = 750.0
     move: float = 0.2
+    fog: float = 50.0
 
 
 def cost_params(p: PlantParams) -> tuple:
     """The parameters :func:`stage_cost` reads (members of one :meth:`CEMMPC.act_batch` share them)."""
-    return p.battery, p.heat_pump, p.comfort, p.air, p.guards.pmv_band
+    return p.battery, p.heat_pump, p.comfort, p.air, p.guards, p.cabin, p.body
 
 
 def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarray:
-    """Cost J of each candidate: states ``xs[N, H+1, 6]``, commands ``us[N, H, 5]``, previous
-    command ``u_prev[5]`` or ``[N, 5]``, forecast ``d[H, 4]`` or ``[N, H, 4]``."""
+    """Cost J of each candidate: states ``xs[N, H+1, 8]``, commands ``us[N, H, 5]``, previous
+    command ``u_prev[5]`` or ``[N, 5]``, forecast ``d[H, 10]`` or ``[N, H, 10]``."""
     p, s = obs.params, obs.scenario
     b = p.battery
     x = xs[:, 1:]
@@ -78,9 +82,11 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarra
     # unclipped: beyond the +-3 ends of the scale it keeps growing, so a hot-soaked cabin
     # still shows the planner which way is better
     xc, uc = x[:, PMV_STRIDE - 1::PMV_STRIDE], us[:, PMV_STRIDE - 1::PMV_STRIDE]
+    dc = np.broadcast_to(d, x.shape[:2] + d.shape[-1:])[:, PMV_STRIDE - 1::PMV_STRIDE]
     t_rad, v = comfort.cabin_comfort_inputs(xc[..., 4], xc[..., 6], uc[..., 1], p.comfort)
-    pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, s.rh_pct, s.met, s.clo)[0]
+    pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, plant.relative_humidity_pct(xc, dc), s.met, s.clo)[0]
     j_pmv = PMV_STRIDE * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
+    j_pmv += PMV_STRIDE * w.fog * np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(xc, uc[..., 1], dc, p), 0.0) ** 2
     j += w.co2 * air.rebreathed_fraction(x[..., 5], p.air)
     j += w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
     u0 = np.broadcast_to(np.asarray(u_prev, dtype=float).reshape(-1, 1, N_U), (len(us), 1, N_U))

@@ -14,6 +14,9 @@ R5  Shared capacity, fixed priority: the battery share is 0.3 when the pack asks
     compressor runs at max(d_cab, 0.6 while the pack is conditioned).
 R6  Fresh air: a fixed minimum of 20 %, raised to 70 % by a CO2 trigger above 1100 ppm until
     CO2 falls below 900 ppm.
+R7  Defog: the windshield humidity sensor's fog margin (:func:`openev.plant.fog_margin_K`) below
+    3 K switches to full outside air with the blower at least 0.6 and, in cooling, the compressor
+    at least 0.3 (A/C dehumidification), until the margin is back above 5 K.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import plant
 from ..physics import heatpump
 from ..units import c_to_k
 from ..vocabulary import CONTROL_DT_S, Observation
@@ -46,6 +50,11 @@ class RuleBasedConfig:
     fresh_co2: float = 0.7
     co2_on_ppm: float = 1100.0
     co2_off_ppm: float = 900.0
+    fog_on_K: float = 3.0
+    fog_off_K: float = 5.0
+    fresh_fog: float = 1.0
+    blow_fog: float = 0.6
+    comp_fog: float = 0.3
 
 
 class RuleBased:
@@ -61,6 +70,7 @@ class RuleBased:
         self.integral = 0.0
         self.batt_on = False
         self.co2_on = False
+        self.fog_on = False
 
     def act(self, obs: Observation, forecast=None) -> np.ndarray:
         c, p = self.cfg, obs.params
@@ -98,4 +108,14 @@ class RuleBased:
             self.co2_on = False
         f_fresh = c.fresh_co2 if self.co2_on else c.fresh_min
         u_blow = c.blow_min + (1.0 - c.blow_min) * d_cab  # R3
+        # R7: defog on the windshield sensor, with hysteresis
+        margin = float(plant.fog_margin_K(obs.x, obs.u_prev[1], obs.d, p))
+        if margin < c.fog_on_K:
+            self.fog_on = True
+        elif margin > c.fog_off_K:
+            self.fog_on = False
+        if self.fog_on:
+            f_fresh, u_blow = max(f_fresh, c.fresh_fog), max(u_blow, c.blow_fog)
+            if cooling:
+                u_comp = max(u_comp, c.comp_fog)
         return np.array([u_comp, u_blow, u_pump, f_fresh, s_batt])

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import plant
 from ..physics import heatpump
 from ..vocabulary import Observation
 
@@ -26,6 +27,9 @@ class ShieldConfig:
     share_max_comfort: float = 0.5  # G2 caps the battery share unless G3 fires
     fresh_max_comfort: float = 0.3
     comfort_lead_s: float = 300.0  # G2 acts this long before the pull-down allowance ends
+    fresh_min_fog: float = 1.0  # G4: windshield within fog_guard_K of the dew point: outside air, defrost blower
+    blow_min_fog: float = 0.6
+    comp_min_fog: float = 0.3  # G4 in cooling: the evaporator dries the air (A/C dehumidification)
 
 
 class Shield:
@@ -40,9 +44,13 @@ class Shield:
                 pack <= its low limit in heating: compressor >= 0.6, pump = 1, share >= 0.3, and
                 from 300 s before the end of the pull-down allowance (when the low limit starts
                 to count) full compressor and share >= 0.5, so that the pack is above the limit in time
+    G4 fog      windshield within ``fog_guard_K`` of the cabin air's dew point
+                (:func:`openev.plant.fog_margin_K`, what a production car's windshield humidity
+                sensor reports): fresh air = 1 and blower >= 0.6 (defog), in cooling also
+                compressor >= 0.3 (the evaporator dries the air); it overrides G2's fresh-air cap
     """
 
-    BITS = {"co2": 1, "comfort": 2, "pack": 4}
+    BITS = {"co2": 1, "comfort": 2, "pack": 4, "fog": 8}
 
     def __init__(self, config: ShieldConfig | None = None):
         self.cfg = config or ShieldConfig()
@@ -55,6 +63,7 @@ class Shield:
         t_batt, t_cab, co2 = obs.t_batt_K, obs.t_cab_K, obs.co2_ppm
         cooling = bool(heatpump.is_cooling(obs.t_amb_K, obs.params.heat_pump))
         fired = 0
+        fog = float(plant.fog_margin_K(obs.x, obs.u_prev[1], obs.d, obs.params)) < g.fog_guard_K
         if co2 >= g.co2_guard_ppm:
             u[3] = max(u[3], c.fresh_min_guard)
             u[1] = max(u[1], c.blow_min_guard)
@@ -64,7 +73,7 @@ class Shield:
                                           or (not cooling and t_cab <= g.t_cab_min_K + c.comfort_margin_K)):
             u[0] = max(u[0], c.comp_min_comfort)
             u[1] = max(u[1], c.blow_min_comfort)
-            if not fired & self.BITS["co2"]:
+            if not fired & self.BITS["co2"] and not fog:
                 u[3] = min(u[3], c.fresh_max_comfort)
             if not pack:
                 u[4] = min(u[4], c.share_max_comfort)
@@ -76,4 +85,10 @@ class Shield:
             u[4] = max(u[4], c.share_min_batt if cooling else
                        (c.share_min_batt_cold_late if late_cold else c.share_min_batt_cold))
             fired |= self.BITS["pack"]
+        if fog:
+            u[3] = max(u[3], c.fresh_min_fog)
+            u[1] = max(u[1], c.blow_min_fog)
+            if cooling:
+                u[0] = max(u[0], c.comp_min_fog)
+            fired |= self.BITS["fog"]
         return np.clip(u, 0.0, 1.0), fired

@@ -56,15 +56,18 @@ def fmu_cross_check(p: PlantParams | None = None, scenario_key: str = "A", seed:
     d = py_frame[list(DISTURBANCES)].to_numpy()[:-1]
     x0 = sc.initial_state(seed)
     ix = {k: STATES.index(k) for k in ("t_air_K", "t_trim_K", "t_env_K")}
-    ref = rc.simulate_8node(np.tile(u, (len(d), 1)), d, x0[ix["t_air_K"]], x0[ix["t_trim_K"]], p,
-                            t0_env_K=x0[ix["t_env_K"]])
+    ref, w_ref = rc.simulate_8node(np.tile(u, (len(d), 1)), d, x0[ix["t_air_K"]], x0[ix["t_trim_K"]], p,
+                                   t0_env_K=x0[ix["t_env_K"]], w0=x0[STATES.index("w_cab")], water=True)
     rows = []
     for check, a, b in (("cabin air vs 8-node reference", fmu_frame["t_air_K"].to_numpy(), rc.mean_air(ref, p.reference)),
                         ("pack temperature vs two-state plant", fmu_frame["t_batt_K"].to_numpy(),
                          py_frame["t_batt_K"].to_numpy()),
                         ("CO2 vs plant", fmu_frame["co2_ppm"].to_numpy(), py_frame["co2_ppm"].to_numpy()),
-                        ("cabin air vs three-node plant", fmu_frame["t_air_K"].to_numpy(), py_frame["t_air_K"].to_numpy())):
+                        ("cabin air vs three-node plant", fmu_frame["t_air_K"].to_numpy(), py_frame["t_air_K"].to_numpy()),
+                        ("humidity ratio vs 8-node reference", 1e3 * fmu_frame["w_cab"].to_numpy(), 1e3 * w_ref),
+                        ("humidity ratio vs plant", 1e3 * fmu_frame["w_cab"].to_numpy(), 1e3 * py_frame["w_cab"].to_numpy())):
         e = a - b
-        rows.append({"check": check, "unit": "ppm" if check.startswith("CO2") else "K",
+        unit = "ppm" if check.startswith("CO2") else "g/kg" if check.startswith("humidity") else "K"
+        rows.append({"check": check, "unit": unit,
                      "rmse": float(np.sqrt(np.mean(e ** 2))), "max_abs": float(np.abs(e).max())})
     return pd.DataFrame(rows)

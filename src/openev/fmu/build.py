@@ -3,7 +3,8 @@
 The FMU re-implements the coupled plant at higher fidelity and with its own integrator:
 an 8-node cabin (the reference cabin's network and its per-surface exterior), an N-layer battery (the reference
 battery's slab), the heat pump with the capacity split and approach-temperature
-saturation, the Thevenin pack and the CO2 balance, all advanced by classic fourth-order
+saturation and the evaporator's dehumidification, the Thevenin pack and the CO2 and water
+balances, all advanced by classic fourth-order
 Runge-Kutta (``n_substeps`` per communication step).  Only the equations are shared with
 the Python plant, written again in C; the two are compared open loop
 (:func:`openev.experiments.cases.fmu_cross_check`) and closed loop (notebook 12).
@@ -72,10 +73,10 @@ def _param_vars(p: PlantParams) -> list[Var]:
         "heat_pump": ["p_comp_max_W", "p_heat_max_W", "cop_cool_ref", "cop_cool_slope_per_K", "cop_cool_min",
                       "cop_heat_ref", "cop_heat_t_half_K", "cop_heat_width_K", "t_cop_ref_K", "t_mode_switch_K",
                       "eta_cab", "eta_batt", "t_evap_min_K", "t_cond_max_K", "t_chiller_min_K", "t_coolant_max_K",
-                      "m_blow_max_kg_s", "p_blow_max_W", "g_loop_max_W_K", "p_pump_max_W"],
+                      "m_blow_max_kg_s", "p_blow_max_W", "g_loop_max_W_K", "p_pump_max_W", "coil_bypass"],
         "cabin": ["volume_m3", "m_inf_kg_s", "cp_air_J_kgK", "rho_air_kg_m3", "q_occ_W"],
         "body": ["alpha_body", "emissivity", "h_natural_W_m2K43"],
-        "air": ["co2_gen_m3_s", "co2_amb_ppm"],
+        "air": ["co2_gen_m3_s", "co2_amb_ppm", "water_gen_kg_s"],
     }
     for sub, names in used.items():
         part = getattr(p, sub)
@@ -139,9 +140,10 @@ def _reference_range(v: Var, r) -> tuple[float, float | None]:
 
 
 FLOW_OUTPUTS = (("p_comp_W", "W"), ("p_blow_W", "W"), ("p_pump_W", "W"), ("p_hvac_W", "W"), ("p_unmet_W", "W"),
-                ("p_brake_W", "W"), ("i_A", "A"), ("q_gen_W", "W"), ("q_cab_hvac_W", "W"), ("q_batt_hvac_W", "W"), ("cop", "1"))
+                ("p_brake_W", "W"), ("i_A", "A"), ("q_gen_W", "W"), ("q_cab_hvac_W", "W"), ("q_batt_hvac_W", "W"), ("cop", "1"),
+                ("q_lat_W", "W"), ("m_cond_kg_s", "kg/s"))
 UNITS = {"soc": "1", "co2_ppm": "ppm", "p_trac_W": "W", "i_sol_W_m2": "W/m2", "n_occ": "1", "q_glaz_W": "W",
-         "q_body_W": "W", "v_air_m_s": "m/s"}
+         "q_body_W": "W", "v_air_m_s": "m/s", "w_cab": "1", "w_amb": "1", "p_amb_Pa": "Pa"}
 # SI base-unit exponents (and factor) of every unit string the FMU uses (FMI 2.0 BaseUnit)
 BASE_UNITS = {
     "1": {}, "K": {"K": 1}, "W": {"kg": 1, "m": 2, "s": -3}, "W/K": {"kg": 1, "m": 2, "s": -3, "K": -1},
@@ -150,7 +152,7 @@ BASE_UNITS = {
     "kg/m3": {"kg": 1, "m": -3}, "m2": {"m": 2}, "m3": {"m": 3}, "m3/s": {"m": 3, "s": -1},
     "W/m2": {"kg": 1, "s": -3}, "V": {"kg": 1, "m": 2, "s": -3, "A": -1}, "A": {"A": 1},
     "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2}, "A.h": {"A": 1, "s": 1, "factor": 3600.0},
-    "ppm": {"factor": 1e-6}, "m/s": {"m": 1, "s": -1},
+    "ppm": {"factor": 1e-6}, "m/s": {"m": 1, "s": -1}, "Pa": {"kg": 1, "m": -1, "s": -2},
     "W/(m2.K)/(m/s)": {"kg": 1, "m": -1, "s": -2, "K": -1},
     "W/(m2.K^(4/3))": None,  # K^(-4/3): no integer SI exponents, so no BaseUnit (optional in FMI 2.0)
 }
@@ -184,9 +186,9 @@ def variables(p: PlantParams | None = None) -> list[Var]:
 
 
 X0_DEFAULTS = {"soc": 0.8, "t_core_K": 298.15, "t_surf_K": 298.15, "t_air_K": 298.15, "t_trim_K": 298.15,
-               "co2_ppm": 420.0, "t_env_K": 298.15}
+               "co2_ppm": 420.0, "t_env_K": 298.15, "w_cab": 0.008}
 D_DEFAULTS = {"p_trac_W": 0.0, "t_amb_K": 298.15, "i_sol_W_m2": 0.0, "n_occ": 1.0, "t_sky_K": 298.15, "q_glaz_W": 0.0,
-              "q_body_W": 0.0, "v_air_m_s": 0.0}
+              "q_body_W": 0.0, "v_air_m_s": 0.0, "w_amb": 0.008, "p_amb_Pa": 101325.0}
 
 
 def _start(v: Var) -> float:

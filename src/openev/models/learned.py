@@ -22,7 +22,7 @@ I_SURF, I_AIR = TEMPS.index(2), TEMPS.index(3)  # where the pack surface and the
 
 
 def features(x, u, d) -> np.ndarray:
-    """Network input ``[x, u, d]`` (20 columns)."""
+    """Network input ``[x, u, d]`` (23 columns)."""
     return np.concatenate([x, u, d], axis=1)
 
 
@@ -58,8 +58,8 @@ class SciML:
 
     (``sigma``: the residual's training scale).  The factors carry the closure the nominal
     model gets wrong (COP falling with ambient, approach-temperature roll-off) in the form
-    the physics gives it, proportional to the heat the HVAC moves; SOC and CO2 are the
-    nominal balances, untouched.
+    the physics gives it, proportional to the heat the HVAC moves; SOC, CO2 and water are
+    the nominal balances, untouched.
     """
 
     name = "sciml"

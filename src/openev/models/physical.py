@@ -20,7 +20,12 @@ error with the closure error).  In both the charge balance integrates the plant'
 currents, reconstructed by linear interpolation between the substep currents
 (:func:`charge_weights`; with one substep the current is held), and the CO2 balance,
 linear under held commands, is advanced by the closed form of the plant's ten Euler steps
-(:func:`openev.physics.air.co2_after_euler_steps`, exact to round-off).
+(:func:`openev.physics.air.co2_after_euler_steps`, exact to round-off).  The water balance is
+advanced the same way (:func:`openev.physics.moisture.humidity_after_euler_steps`) with the
+evaporator's condensate of each substep held over it: exact to round-off wherever the coil is dry
+(heating, or cooling above the dew point), and with one substep an explicit estimate of the
+condensate where it is wet.  In cooling the cabin duty is split into sensible and latent heat at
+the evaporator, as in the plant.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import PlantParams
-from ..physics import air, battery, cabin, heatpump
+from ..physics import air, battery, cabin, heatpump, moisture
 from ..vocabulary import CONTROL_DT_S, DT_S, N_D, N_U, N_X, SUBSTEPS, TEMPS
 from .base import broadcast
 
@@ -107,6 +112,8 @@ class PhysicsModel:
         h["q_occ"] = cabin.occupant_heat_W(d[..., 3].ravel(), cab)
         h["g_air"] = cabin.air_to_ambient_W_K(h["m_fresh"], cab)
         h["t_amb"], h["n_occ"] = d[..., 1].ravel(), d[..., 3].ravel()
+        h["w_amb"], h["p_amb"] = d[..., 8].ravel(), d[..., 9].ravel()
+        h["water_gen"] = h["n_occ"] * self.params.air.water_gen_kg_s
         return {k: v.reshape(lead) for k, v in h.items()}
 
     def _delivered(self, h, t_amb, t_air, t_surf):
@@ -117,8 +124,20 @@ class PhysicsModel:
         q_bat_max = heatpump.loop_limit_W(h["u_pump"], t_surf, h["cooling"], hp)
         return h["sign"] * self.limit(h["q_cab"], q_cab_max), h["sign"] * self.limit(h["q_bat"], q_bat_max)
 
+    def _dry(self, h, t_amb, t_air, w, q_cab):
+        """The evaporator's latent heat [W] and the supply air's humidity ratio (cooling: the cabin
+        duty ``-q_cab`` split at the coil, :func:`openev.physics.moisture.coil_apparatus_K`)."""
+        hp, cab = self.params.heat_pump, self.params.cabin
+        t_mix = heatpump.mixed_air_K(h["f_fresh"], t_amb, t_air)
+        w_mix = moisture.mixed_humidity(w, h["w_amb"], h["f_fresh"])
+        t_adp = moisture.coil_apparatus_K(np.where(h["cooling"], -q_cab, 0.0), t_mix, w_mix, h["m_blow"], h["p_amb"],
+                                          hp.coil_bypass, cab.cp_air_J_kgK)
+        w_sup = np.where(h["cooling"], moisture.coil_leaving_humidity(w_mix, t_adp, h["p_amb"], hp.coil_bypass), w_mix)
+        m_cond = moisture.condensate_kg_s(h["m_blow"], w_mix, w_sup)
+        return moisture.latent_heat_W(m_cond), m_cond
+
     def _advance(self, x, h):
-        """One control step from ``x[B, 7]`` with the step's :meth:`_inputs` ``h``.
+        """One control step from ``x[B, 8]`` with the step's :meth:`_inputs` ``h``.
 
         Returns the next state and the HVAC heats of the first substep (the directions of
         Sci-ML's effective-COP factors).
@@ -128,15 +147,21 @@ class PhysicsModel:
         t_amb = h["t_amb"]
         soc0 = x[:, 0]
         soc, t_core, t_surf, t_air, t_trim = (x[:, j].copy() for j in range(5))
-        t_env = x[:, 6].copy()
+        t_env, w = x[:, 6].copy(), x[:, 7].copy()
         dt = self.dt
+        m_a = cabin.dry_air_kg(cab)
+        n_euler = SUBSTEPS // self.substeps  # the plant's 1 s steps per substep
         charge = np.zeros(len(x))  # the plant's sum of 1 s currents, from the substep currents
         for m in range(self.substeps):
             pack = battery.pack_current(soc, t_core, h["p_demand"], b)
             i = pack["i_A"]
             q_cab, q_bat = self._delivered(h, t_amb, t_air, t_surf)
+            q_lat, m_cond = self._dry(h, t_amb, t_air, w, q_cab)
             if m == 0:
                 q_first = (q_cab, q_bat)
+            q_cab = q_cab + q_lat  # the sensible part reaches the air
+            w = moisture.humidity_after_euler_steps(w, h["w_amb"], h["m_fresh"], h["water_gen"] - m_cond, n_euler,
+                                                    DT_S, m_a)
             charge += self._w_charge[m] * i
             q_cs = h["g_cs"] * (t_core - t_surf)
             soc = soc + dt * battery.soc_rate(i, b)
@@ -152,6 +177,7 @@ class PhysicsModel:
         out = np.empty_like(x)
         out[:, 0] = np.clip(soc0 + DT_S * battery.soc_rate(charge, b), 0.0, 1.0)
         out[:, 1], out[:, 2], out[:, 3], out[:, 4], out[:, 6] = t_core, t_surf, t_air, t_trim, t_env
+        out[:, 7] = w
         out[:, 5] = air.co2_after_euler_steps(x[:, 5], h["m_fresh"], h["n_occ"], SUBSTEPS, DT_S, cab, p.air)
         return out, q_first
 

@@ -31,7 +31,7 @@ import pandas as pd
 
 from .. import data, plant
 from ..params import PlantParams
-from ..physics import heatpump, roadload
+from ..physics import heatpump, psychro, roadload
 from ..units import c_to_k
 from ..vocabulary import CONTROL_DT_S, N_D, N_U, N_X, OBSERVED, TEMPS
 from .base import rollout
@@ -97,6 +97,8 @@ SKY_DEPRESSION_K = (3.0, 30.0)
 GLAZ_PER_GHI_M2 = (0.2, 0.6)
 BODY_PER_GHI_M2 = (1.2, 3.5)
 WIND_M_S = (0.0, 6.0)
+RH_PCT = (10.0, 90.0)  # outside relative humidity (dry winter air to a humid coast)
+PRESSURE_PA = (8.0e4, 1.02e5)  # barometric pressure: the bundled sites from sea level to Golden's 1.8 km
 
 
 def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParams | None = None) -> Dataset:
@@ -127,6 +129,10 @@ def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParam
     d[:, :, 5] = rng.uniform(*GLAZ_PER_GHI_M2, n)[:, None] * d[:, :, 2]
     d[:, :, 6] = rng.uniform(*BODY_PER_GHI_M2, n)[:, None] * d[:, :, 2]
     d[:, :, 7] = np.hypot(speed, rng.uniform(*WIND_M_S, n)[:, None])
+    d[:, :, 9] = rng.uniform(*PRESSURE_PA, n)[:, None]
+    rh = rng.uniform(*RH_PCT, n)[:, None]  # the outside air's humidity at the trip's mean ambient
+    d[:, :, 8] = psychro.humidity_ratio(rh / 100.0 * psychro.saturation_pressure_Pa(t_amb[:, None]), d[:, :, 9])
+    d[:, :, 8] = np.minimum(d[:, :, 8], psychro.saturation_humidity_ratio(d[:, :, 1], d[:, :, 9])[0])
 
     # initial states
     x = np.empty((n, k + 1, N_X))
@@ -138,6 +144,8 @@ def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParam
     x[:, 0, 4] = x[:, 0, 3] + rng.uniform(-3.0, 10.0, n)
     x[:, 0, 5] = rng.uniform(420.0, 2500.0, n)
     x[:, 0, 6] = t_amb + rng.uniform(-5.0, 25.0, n)
+    x[:, 0, 7] = d[:, 0, 8] + rng.uniform(0.0, 1.0, n) * np.maximum(
+        psychro.saturation_humidity_ratio(x[:, 0, 3], d[:, 0, 9])[0] - d[:, 0, 8], 0.0) * 0.6
 
     # commands: first half open loop (APRBS), second half closed loop (randomised P control)
     closed = np.arange(n) >= n // 2
@@ -351,7 +359,7 @@ def physics_penalties_row(xm, u, d, xt, params) -> dict[str, float]:
     """Physics penalties and conservation errors (against the nominal laws and the plant) of rollouts ``xm``."""
     pen = physics_penalties(xm, u, d, params)
     nominal = Nominal(params)
-    # conservation: each step's SOC and CO2 against the nominal charge/CO2 law applied to the
+    # conservation: each step's SOC, CO2 and water against the nominal charge/CO2/water law applied to the
     # model's own previous state, and against the true plant trajectory
     prev = xm[:, :-1].reshape(-1, N_X)
     law = nominal.predict(prev, u.reshape(-1, N_U), d.reshape(-1, N_D))
@@ -359,4 +367,6 @@ def physics_penalties_row(xm, u, d, xt, params) -> dict[str, float]:
     truth = xt[:, 1:].reshape(-1, N_X)
     rel = lambda a, b: float(np.max(np.abs(a - b) / np.abs(b)))  # noqa: E731
     return pen | {"soc_vs_law_rel": rel(nxt[:, 0], law[:, 0]), "co2_vs_law_rel": rel(nxt[:, 5], law[:, 5]),
-                  "soc_vs_plant_rel": rel(nxt[:, 0], truth[:, 0]), "co2_vs_plant_rel": rel(nxt[:, 5], truth[:, 5])}
+                  "water_vs_law_rel": rel(nxt[:, 7], law[:, 7]),
+                  "soc_vs_plant_rel": rel(nxt[:, 0], truth[:, 0]), "co2_vs_plant_rel": rel(nxt[:, 5], truth[:, 5]),
+                  "water_vs_plant_rel": rel(nxt[:, 7], truth[:, 7])}

@@ -42,6 +42,16 @@ def outside_air_kg_s(f_fresh, m_blow_kg_s, p: CabinParams):
     return f_fresh * m_blow_kg_s + p.m_inf_kg_s
 
 
+def dry_air_kg(p: CabinParams):
+    """Dry air in the cabin [kg] (the water balance's capacity): volume times density."""
+    return p.volume_m3 * p.rho_air_kg_m3
+
+
+def glass_film_W_m2K(u_blow, p: CabinParams):
+    """Inside film coefficient of the windshield [W/(m2 K)]: still air plus the defrost vents' share of the blower."""
+    return p.h_glass_in_W_m2K + p.h_glass_defrost_W_m2K * np.asarray(u_blow, dtype=float)
+
+
 def air_to_ambient_W_K(m_fresh_kg_s, p: CabinParams):
     """Conductance of the air node to ambient [W/K]: the outside-air flow's heat capacity rate."""
     return m_fresh_kg_s * p.cp_air_J_kgK

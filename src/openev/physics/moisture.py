@@ -3,10 +3,13 @@
 One function per relation (floats or arrays; humidity ratios ``w`` in kg water per kg dry air)::
 
     w_mix  = f w_amb + (1 - f) w                                   mixed_humidity()
+    Q = m (1 - BF) [c_p (T_mix - T_adp) + h_fg max(w_mix - w_s(T_adp), 0)]
+                                                                   coil_apparatus_K()
     w_sup  = BF w_mix + (1 - BF) w_s(T_coil)   if w_mix > w_s(T_coil), else w_mix
                                                                    coil_leaving_humidity()
     m_cond = m_blow (w_mix - w_sup)                                condensate_kg_s()
     m_a dw/dt = n g_occ + m_blow (w_sup - w) + m_inf (w_amb - w)   moisture_rate_kg_s()
+    the same balance's Euler recursion in closed form                humidity_after_euler_steps()
     Q_lat  = m_cond h_fg                                           latent_heat_W()
     fog margin = T_glass,in - T_dp(w)                              fog_margin_K()
 
@@ -35,6 +38,41 @@ def mixed_humidity(w_cab, w_amb, f_fresh):
     return f_fresh * np.asarray(w_amb, dtype=float) + (1.0 - f_fresh) * np.asarray(w_cab, dtype=float)
 
 
+COIL_NEWTON = 6  # Newton steps of coil_apparatus_K (its duty residual is below 1e-8 W after 6 over the plant's range)
+
+
+def coil_apparatus_K(q_coil_W, t_mix_K, w_mix, m_blow_kg_s, p_Pa, bypass, cp_air_J_kgK, iterations: int = COIL_NEWTON):
+    r"""The coil's apparatus dew point [K]: the surface temperature at which it removes ``q_coil_W``
+    (sensible and latent, >= 0) from ``m_blow_kg_s`` of air entering at ``(t_mix_K, w_mix)``.
+
+    Bypass-factor model: a share ``BF`` of the air passes untouched, the rest leaves at the
+    apparatus state, saturated there if that is below the entering dew point::
+
+        Q = m (1 - BF) [c_p (T_mix - T_adp) + h_fg max(w_mix - w_s(T_adp), 0)]
+
+    A dry coil gives ``T_adp = T_mix - Q / (m c_p (1 - BF))``; where that is below the entering dew
+    point the coil is wet and the smooth balance (without the max, concave and decreasing in
+    ``T_adp``) is solved by Newton from the entering air temperature, right of the root for
+    unsaturated air, from where the iterates fall monotonically onto it.  With no air flow (or
+    no duty) the apparatus is at the entering air.
+    """
+    q = np.maximum(np.asarray(q_coil_W, dtype=float), 0.0)
+    t_mix, w_mix = np.asarray(t_mix_K, dtype=float), np.asarray(w_mix, dtype=float)
+    a = np.asarray(m_blow_kg_s, dtype=float) * cp_air_J_kgK * (1.0 - bypass)
+    flow = a > 0.0
+    a_safe = np.where(flow, a, 1.0)
+    t_dry = t_mix - np.where(flow, q, 0.0) / a_safe
+    b = a_safe * psychro.H_VAPORISATION_J_KG / cp_air_J_kgK
+    w_s, _ = psychro.saturation_humidity_ratio(t_dry, p_Pa)
+    wet = flow & (w_mix > w_s)
+    t = t_mix  # right of the root: h(T_mix) = b (w_mix - w_s(T_mix)) - Q <= 0 for unsaturated air
+    for _ in range(iterations):
+        w_s, slope = psychro.saturation_humidity_ratio(t, p_Pa)
+        h = a_safe * (t_mix - t) + b * (w_mix - w_s) - q
+        t = t + h / (a_safe + b * slope)
+    return np.where(wet, t, t_dry)
+
+
 def coil_leaving_humidity(w_in, t_coil_K, p_Pa, bypass):
     """Humidity ratio leaving a coil whose surface is at ``t_coil_K`` (bypass-factor model).
 
@@ -59,6 +97,23 @@ def moisture_rate_kg_s(w_cab, w_amb, w_sup, m_blow_kg_s, m_inf_kg_s, g_occ_kg_s)
     """Net water into the cabin air [kg/s]: the occupants, the supply air replacing cabin air, infiltration."""
     w_cab = np.asarray(w_cab, dtype=float)
     return g_occ_kg_s + m_blow_kg_s * (w_sup - w_cab) + m_inf_kg_s * (np.asarray(w_amb, dtype=float) - w_cab)
+
+
+def humidity_after_euler_steps(w, w_amb, m_out_kg_s, source_kg_s, n_steps: int, dt_s: float, m_air_kg):
+    r"""Humidity ratio after ``n_steps`` explicit-Euler steps of :func:`moisture_rate_kg_s` under held
+    flows: ``m_a w' = S + m_out (w_amb - w)`` with ``S`` the occupants' water less the condensate.
+
+    The recursion is linear, so ``n`` steps are :math:`w_n = w_\infty + a^n (w_0 - w_\infty)`, with
+    :math:`a = 1 - \Delta t\, m_{out}/m_a` and :math:`w_\infty = w_{amb} + S/m_{out}` (exact to
+    round-off; with no outside air ``w_n = w_0 + n \Delta t S / m_a``).
+    """
+    m_out = np.asarray(m_out_kg_s, dtype=float)
+    w, w_amb, src = (np.asarray(v, dtype=float) for v in (w, w_amb, source_kg_s))
+    flow = m_out > 0.0
+    safe = np.where(flow, m_out, 1.0)
+    w_inf = w_amb + src / safe
+    a = 1.0 - dt_s * safe / m_air_kg
+    return np.where(flow, w_inf + a ** n_steps * (w - w_inf), w + n_steps * dt_s * src / m_air_kg)
 
 
 def water_balance_residual_kg_s(w_cab, w_amb, f_fresh, w_sup, m_blow_kg_s, m_inf_kg_s, g_occ_kg_s):

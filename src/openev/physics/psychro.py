@@ -5,6 +5,8 @@ One function per relation (floats or arrays of any shape; temperatures in kelvin
     ln p_ws = C1/T + C2 + C3 T + C4 T^2 + C5 T^3 + C6 T^4 + C7 ln T     (ice, T < 273.15 K)
     ln p_ws = C8/T + C9 + C10 T + C11 T^2 + C12 T^3 + C13 ln T           (liquid water)
                                                                      saturation_pressure_Pa()
+    d p_ws / dT                                                        saturation_pressure_slope_Pa_K()
+    W_s = 0.621945 p_ws / (p - p_ws), and dW_s/dT                      saturation_humidity_ratio()
     W   = 0.621945 p_w / (p - p_w)                                     humidity_ratio()
     p_w = p W / (0.621945 + W)                                         vapour_pressure_Pa()
     T_dp: p_ws(T_dp) = p_w                                             dew_point_K()
@@ -40,6 +42,22 @@ def saturation_pressure_Pa(t_K):
     ice = c1 / t + c2 + c3 * t + c4 * t ** 2 + c5 * t ** 3 + c6 * t ** 4 + c7 * np.log(t)
     water = c8 / t + c9 + c10 * t + c11 * t ** 2 + c12 * t ** 3 + c13 * np.log(t)
     return np.exp(np.where(t < ZERO_C_K, ice, water))
+
+
+def saturation_pressure_slope_Pa_K(t_K):
+    """Derivative of :func:`saturation_pressure_Pa` with respect to temperature [Pa/K] (analytic)."""
+    t = np.asarray(t_K, dtype=float)
+    c1, c2, c3, c4, c5, c6, c7 = _ICE
+    c8, c9, c10, c11, c12, c13 = _WATER
+    ice = -c1 / t ** 2 + c3 + 2 * c4 * t + 3 * c5 * t ** 2 + 4 * c6 * t ** 3 + c7 / t
+    water = -c8 / t ** 2 + c10 + 2 * c11 * t + 3 * c12 * t ** 2 + c13 / t
+    return saturation_pressure_Pa(t) * np.where(t < ZERO_C_K, ice, water)
+
+
+def saturation_humidity_ratio(t_K, p_Pa):
+    """Humidity ratio of saturated air at ``t_K`` [kg/kg] and its slope with temperature [kg/(kg K)]."""
+    p_ws, p = saturation_pressure_Pa(t_K), np.asarray(p_Pa, dtype=float)
+    return EPS_WATER_AIR * p_ws / (p - p_ws), EPS_WATER_AIR * p * saturation_pressure_slope_Pa_K(t_K) / (p - p_ws) ** 2
 
 
 def humidity_ratio(p_w_Pa, p_Pa):

@@ -42,7 +42,7 @@ import pandas as pd
 
 from .. import plant, scenarios
 from ..params import BodyParams, CabinParams, PlantParams, ReferenceParams
-from ..physics import body, cabin, exterior
+from ..physics import body, cabin, exterior, moisture
 from ..vocabulary import DISTURBANCES, STATES
 
 NODES = ("air_front", "air_rear", "glazing", "roof", "doors", "dashboard", "seats", "floor")
@@ -158,11 +158,22 @@ def mean_air(t: np.ndarray, r: ReferenceParams | None = None) -> np.ndarray:
     return share[0] * t[..., 0] + share[1] * t[..., 1]
 
 
-def _hvac(t_air_K: float, u: np.ndarray, d: np.ndarray, p: PlantParams) -> tuple[float, float, float]:
-    """HVAC heat into the cabin, blower power and fresh-air mass flow at return air ``t_air_K``."""
-    x = np.array([[0.5, 298.15, 298.15, t_air_K, t_air_K, 420.0, t_air_K]])
+def _hvac(t_air_K: float, w: float, u: np.ndarray, d: np.ndarray, p: PlantParams) -> tuple[float, float, float, float]:
+    """Sensible HVAC heat into the cabin, blower power, fresh-air mass flow and the rate of change of the
+    cabin air's humidity ratio (one well-mixed volume, the plant's water balance) at return air
+    ``t_air_K`` and humidity ratio ``w``."""
+    x = np.array([[0.5, 298.15, 298.15, t_air_K, t_air_K, 420.0, t_air_K, w]])
     f = plant.flows(x, u[None, :], d[None, :], p)
-    return float(f["q_cab_hvac_W"][0]), float(f["p_blow_W"][0]), float(f["m_fresh_kg_s"][0])
+    dw = moisture.moisture_rate_kg_s(w, d[DISTURBANCES.index("w_amb")], f["w_sup"][0], f["m_blow_kg_s"][0],
+                                     p.cabin.m_inf_kg_s, f["water_gen_kg_s"][0]) / cabin.dry_air_kg(p.cabin)
+    return float(f["q_cab_hvac_W"][0]), float(f["p_blow_W"][0]), float(f["m_fresh_kg_s"][0]), float(dw)
+
+
+def _passive_water(w: float, d: np.ndarray, p: PlantParams) -> float:
+    """Rate of change of the humidity ratio with the blower off: occupants and infiltration."""
+    return float(moisture.moisture_rate_kg_s(w, d[DISTURBANCES.index("w_amb")], w, 0.0, p.cabin.m_inf_kg_s,
+                                             d[DISTURBANCES.index("n_occ")] * p.air.water_gen_kg_s)
+                 / cabin.dry_air_kg(p.cabin))
 
 
 def _conductances(u: np.ndarray, ref: CabinReference, p: PlantParams) -> tuple[np.ndarray, np.ndarray]:
@@ -205,8 +216,10 @@ def _discretise(lap: np.ndarray, c: np.ndarray, h: float) -> tuple[np.ndarray, n
 
 
 def simulate_8node(u: np.ndarray, d: np.ndarray, t0_air_K: float, t0_trim_K: float, p: PlantParams,
-                   dt_s: float = 1.0, ref: CabinReference | None = None, t0_env_K: float | None = None) -> np.ndarray:
-    """The reference over ``len(u)`` 1 s intervals of held ``u[k]``, ``d[k]``; returns ``[n+1, 8]`` [K].
+                   dt_s: float = 1.0, ref: CabinReference | None = None, t0_env_K: float | None = None,
+                   w0: float | None = None, water: bool = False):
+    """The reference over ``len(u)`` 1 s intervals of held ``u[k]``, ``d[k]``; returns ``[n+1, 8]`` [K]
+    (and, with ``water``, the cabin air's humidity ratio ``[n+1]``, from ``w0``, default the outside air's).
 
     Starts with the air at ``t0_air_K``, dashboard and seats at ``t0_trim_K`` and the outside-facing
     surfaces at ``t0_env_K`` (default: ``t0_trim_K``).  The linear network is stepped exactly (matrix
@@ -233,6 +246,10 @@ def simulate_8node(u: np.ndarray, d: np.ndarray, t0_air_K: float, t0_trim_K: flo
                  dtype=float)
     out = np.empty((len(u) + 1, N_NODES))
     out[0] = t
+    i_w = DISTURBANCES.index("w_amb")
+    w = float(d[0, i_w]) if w0 is None else float(w0)
+    ws = np.empty(len(u) + 1)
+    ws[0] = w
     cache: dict[tuple, tuple] = {}
     q_ext = np.zeros(N_NODES)
     for k in range(len(u)):
@@ -249,14 +266,19 @@ def simulate_8node(u: np.ndarray, d: np.ndarray, t0_air_K: float, t0_trim_K: flo
             q_ext[2:] = exterior_W(t[2:], dk, ref)
             q = q_fixed + q_ext
             if not passive:
-                q_hvac, p_blow, _m = _hvac(float(mean_air(t, r)), uk, dk, p)
+                q_hvac, p_blow, _m, dw = _hvac(float(mean_air(t, r)), w, uk, dk, p)
                 q = q + supply * (q_hvac + p_blow)
+            else:
+                dw = _passive_water(w, dk, p)
             t = phi @ t + gam @ q
+            w = w + dt_s * dw
         out[k + 1] = t
-    return out
+        ws[k + 1] = w
+    return (out, ws) if water else out
 
 
-def simulate_plant_cabin(u, d, t0_air_K: float, t0_trim_K: float, t0_env_K: float, p: PlantParams) -> np.ndarray:
+def simulate_plant_cabin(u, d, t0_air_K: float, t0_trim_K: float, t0_env_K: float, p: PlantParams,
+                         w0: float | None = None) -> np.ndarray:
     """The plant's three-node cabin channel alone (explicit Euler, 1 s): ``[n+1, 3]`` (air, interior,
     envelope) [K].
 
@@ -267,14 +289,16 @@ def simulate_plant_cabin(u, d, t0_air_K: float, t0_trim_K: float, t0_env_K: floa
     u, d = np.asarray(u, float), np.asarray(d, float)
     out = np.empty((len(u) + 1, 3))
     ta, tt, te = float(t0_air_K), float(t0_trim_K), float(t0_env_K)
+    w = float(d[0, DISTURBANCES.index("w_amb")]) if w0 is None else float(w0)
     out[0] = ta, tt, te
     ca, ct, ce = c.c_air_J_K, c.c_trim_J_K, c.c_env_J_K
     for k in range(len(u)):
-        _, t_amb, _, n_occ, t_sky, q_tr, q_body, v_air = (float(v) for v in d[k])
+        _, t_amb, _, n_occ, t_sky, q_tr, q_body, v_air = (float(v) for v in d[k][:8])
         if u[k, 1] > 0.0:
-            q_hvac, p_blow, m_fresh = _hvac(ta, u[k], d[k], p)
+            q_hvac, p_blow, m_fresh, dw = _hvac(ta, w, u[k], d[k], p)
         else:
-            q_hvac, p_blow, m_fresh = 0.0, 0.0, c.m_inf_kg_s
+            q_hvac, p_blow, m_fresh, dw = 0.0, 0.0, c.m_inf_kg_s, _passive_water(w, d[k], p)
+        w += dw
         q_ext = cabin.envelope_exterior_W(te, t_amb, t_sky, v_air, c, bp)
         d_air = cabin.air_heat_W(ta, tt, te, t_amb, q_hvac, p_blow, cabin.occupant_heat_W(n_occ, c), q_tr,
                                  cabin.air_to_ambient_W_K(m_fresh, c), c) / ca
@@ -285,19 +309,22 @@ def simulate_plant_cabin(u, d, t0_air_K: float, t0_trim_K: float, t0_env_K: floa
     return out
 
 
-def simulate_one_node(u, d, t0_K: float, p: PlantParams, c_J_K: float, ua_W_K: float, f_body: float) -> np.ndarray:
+def simulate_one_node(u, d, t0_K: float, p: PlantParams, c_J_K: float, ua_W_K: float, f_body: float,
+                      w0: float | None = None) -> np.ndarray:
     """A one-node cabin: one capacity ``c_J_K`` receiving the transmitted sun, the share ``f_body`` of
     what the body absorbs and every inside gain, losing ``ua_W_K`` to ambient [K]."""
     cab = dataclasses.replace(p.cabin, beta_trim=0.0)
     u, d = np.asarray(u, float), np.asarray(d, float)
     out = np.empty(len(u) + 1)
     t = out[0] = float(t0_K)
+    w = float(d[0, DISTURBANCES.index("w_amb")]) if w0 is None else float(w0)
     for k in range(len(u)):
         if u[k, 1] > 0.0:
-            q_hvac, p_blow, m_fresh = _hvac(t, u[k], d[k], p)
+            q_hvac, p_blow, m_fresh, dw = _hvac(t, w, u[k], d[k], p)
         else:
-            q_hvac, p_blow, m_fresh = 0.0, 0.0, cab.m_inf_kg_s
-        _, t_amb, _, n_occ, _, q_tr, q_body, _ = (float(v) for v in d[k])
+            q_hvac, p_blow, m_fresh, dw = 0.0, 0.0, cab.m_inf_kg_s, _passive_water(w, d[k], p)
+        w += dw
+        _, t_amb, _, n_occ, _, q_tr, q_body, _ = (float(v) for v in d[k][:8])
         q_sun = q_tr + f_body * cabin.body_absorbed_W(q_body, p.body)
         # the air balance with all the cabin's capacity on one node: interior and envelope at its temperature
         q = cabin.air_heat_W(t, t, t, t_amb, q_hvac, p_blow, cabin.occupant_heat_W(n_occ, cab), q_sun,
@@ -322,13 +349,15 @@ class Case:
     t0_air_K: float
     t0_trim_K: float
     t0_env_K: float
+    w0: float | None = None  # the cabin air's humidity ratio at the start (None: the outside air's)
 
 
 def cases(p: PlantParams) -> list[Case]:
     """The hot-soak case (parked, HVAC off, Golden TMY3 summer morning to afternoon, heading-averaged,
     starting at ambient) and the pull-down cases of scenarios A and E (soaked start, sustained cooling)."""
     ext = scenarios.exterior_base(SOAK, SOAK_S + 1, None, p.body)
-    cols = {"p_trac_W": 0.0, "n_occ": 0.0, "v_air_m_s": ext["wind_m_s"]} | {
+    w_amb, p_amb = scenarios.ambient_humidity(SOAK, SOAK_S + 1)
+    cols = {"p_trac_W": 0.0, "n_occ": 0.0, "v_air_m_s": ext["wind_m_s"], "w_amb": w_amb, "p_amb_Pa": p_amb} | {
         k: ext[k] for k in ("t_amb_K", "i_sol_W_m2", "t_sky_K", "q_glaz_W", "q_body_W")}
     d = np.column_stack([np.broadcast_to(cols[k], (SOAK_S + 1,)) for k in DISTURBANCES])[:-1]
     t0 = float(ext["t_amb_K"][0])
@@ -339,7 +368,8 @@ def cases(p: PlantParams) -> list[Case]:
         dd = sc.disturbances(0, p.vehicle, p.body)[list(DISTURBANCES)].to_numpy()[:-1]
         x0 = sc.initial_state(0)
         out.append(Case(f"pulldown_{key}", f"pull-down, scenario {key}", np.tile(PULLDOWN_U, (len(dd), 1)),
-                        dd, float(x0[ix["t_air_K"]]), float(x0[ix["t_trim_K"]]), float(x0[ix["t_env_K"]])))
+                        dd, float(x0[ix["t_air_K"]]), float(x0[ix["t_trim_K"]]), float(x0[ix["t_env_K"]]),
+                        float(x0[STATES.index("w_cab")])))
     return out
 
 
@@ -348,16 +378,17 @@ def _rmse(a, b) -> float:
 
 
 def _reference(case: Case, p: PlantParams, dt_s: float = 1.0) -> np.ndarray:
-    return simulate_8node(case.u, case.d, case.t0_air_K, case.t0_trim_K, p, dt_s=dt_s, t0_env_K=case.t0_env_K)
+    return simulate_8node(case.u, case.d, case.t0_air_K, case.t0_trim_K, p, dt_s=dt_s, t0_env_K=case.t0_env_K,
+                          w0=case.w0)
 
 
 def compare(case: Case, p: PlantParams, one_node: dict) -> dict:
     """Cabin-air RMSE of the plant's three-node cabin and of the identified one-node cabin
     (:func:`identify_one_node`) against the 8-node reference [K]."""
     ref = _reference(case, p)
-    three = simulate_plant_cabin(case.u, case.d, case.t0_air_K, case.t0_trim_K, case.t0_env_K, p)
+    three = simulate_plant_cabin(case.u, case.d, case.t0_air_K, case.t0_trim_K, case.t0_env_K, p, w0=case.w0)
     one = simulate_one_node(case.u, case.d, one_node_start(case, p.reference), p, one_node["c_J_K"],
-                            one_node["ua_W_K"], one_node["f_body"])
+                            one_node["ua_W_K"], one_node["f_body"], w0=case.w0)
     t_ref = mean_air(ref, p.reference)
     return {"case": case.key, "label": case.label, "identification": case.key in ID_CASES,
             "duration_h": len(case.u) / 3600.0,
@@ -413,7 +444,7 @@ def identify_plant_cabin(case_list: list[Case], p: PlantParams) -> dict:
 
     def per_case(v):
         q = _cab_with(base, **dict(zip(ID_FIELDS, v)))
-        return [simulate_plant_cabin(c.u, c.d, c.t0_air_K, c.t0_trim_K, c.t0_env_K, q)[:, 0] - y
+        return [simulate_plant_cabin(c.u, c.d, c.t0_air_K, c.t0_trim_K, c.t0_env_K, q, w0=c.w0)[:, 0] - y
                 for c, y in zip(case_list, refs)]
 
     def res(v):
@@ -439,7 +470,7 @@ def identify_one_node(case_list: list[Case], p: PlantParams) -> dict:
     def res(v):
         errs = []
         for c, y in zip(case_list, refs):
-            e = simulate_one_node(c.u, c.d, one_node_start(c, rp), p, c_J_K=v[0], ua_W_K=v[1], f_body=v[2]) - y
+            e = simulate_one_node(c.u, c.d, one_node_start(c, rp), p, c_J_K=v[0], ua_W_K=v[1], f_body=v[2], w0=c.w0) - y
             errs.append(e / np.sqrt(len(e)))
         return np.concatenate(errs)
 
