@@ -168,7 +168,7 @@ def episode_frame(dist: pd.DataFrame, xs, us, rec, scenario: Scenario, params: P
     t_rad, v_air = comfort.cabin_comfort_inputs(xs[:, 4], xs[:, 6], us[:, 1], params.comfort)
     pmv, ppd = comfort.pmv_ppd(xs[:, 3], t_rad, v_air, rh, scenario.met, scenario.clo)
     frame["pmv"], frame["ppd"], frame["rh_pct"] = pmv, ppd, rh
-    frame["fog_margin_K"] = plant.fog_margin_K(xs, us[:, 1], d, params)
+    frame["fog_margin_K"] = plant.fog_margin_K(xs, us, d, params)
     frame["severity"] = battery.aging_severity(xs[:, 1], rec["i_A"] / params.battery.capacity_Ah, params.battery)
     frame["t_set_K"] = scenario.t_set_K
     return frame

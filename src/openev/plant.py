@@ -192,19 +192,35 @@ def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_f
     return (x_next, f) if with_flows else x_next
 
 
-def fog_margin_K(x, u_blow, d, p: PlantParams) -> np.ndarray:
+def supply_air_K(x, u, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
+    """Temperature of the air the blower delivers [K]: the mixed air after the cabin duty's sensible
+    part (the cabin air itself with the blower off)."""
+    t_mix = heatpump.mixed_air_K(u[:, 3], d[:, 1], x[:, 3])
+    m_cp = f["m_blow_kg_s"] * p.cabin.cp_air_J_kgK
+    return np.where(m_cp > 0.0, t_mix + f["q_cab_hvac_W"] / np.where(m_cp > 0.0, m_cp, 1.0), x[:, 3])
+
+
+def fog_margin_K(x, u, d, p: PlantParams) -> np.ndarray:
     """The windshield's inner face above the cabin air's dew point [K] (negative: it fogs).
 
-    The glass is held between its inside film (:func:`openev.physics.cabin.glass_film_W_m2K`, which
-    the defrost vents raise with the blower) and the exterior closures on its own tilt
-    (:func:`openev.physics.cabin.glazing_inner_K`); the sun on it is left out, so the margin errs on
-    the side of fogging.  ``x[..., 8]``, ``u_blow[...]``, ``d[..., 10]``.
+    The glass is held between its inside film and the exterior closures on its own tilt
+    (:func:`openev.physics.cabin.glazing_inner_K`, with MoWiTT's forced convection of the
+    reference cabin).  Inside, still cabin air and the defrost vents' jet of supply air
+    (:func:`openev.physics.cabin.glass_film_W_m2K`, :func:`supply_air_K`) act in parallel: the film's
+    temperature is their conductance-weighted mean.  The sun on the glass is left out, so the
+    margin errs on the side of fogging.  ``x[..., 8]``, ``u[..., 5]``, ``d[..., 10]``.
     """
-    x, d = np.asarray(x, dtype=float), np.asarray(d, dtype=float)
+    x, u, d = (np.asarray(a, dtype=float) for a in (x, u, d))
+    shape = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], d.shape[:-1])
+    x2, u2, d2 = (np.broadcast_to(a, shape + a.shape[-1:]).reshape(-1, a.shape[-1]) for a in (x, u, d))
     cab = p.cabin
-    t_glass = cabin.glazing_inner_K(x[..., 3], d[..., 1], d[..., 4], d[..., 7], cabin.glass_film_W_m2K(u_blow, cab),
-                                    cab.h_forced_W_m2K_per_m_s, p.body)
-    return moisture.fog_margin_K(t_glass, x[..., 7], d[..., 9])
+    f = flows(x2, u2, d2, p)
+    h_jet = cab.h_glass_defrost_W_m2K * u2[:, 1]
+    h_in = cabin.glass_film_W_m2K(u2[:, 1], cab)
+    t_film = (cab.h_glass_in_W_m2K * x2[:, 3] + h_jet * supply_air_K(x2, u2, f, d2, p)) / h_in
+    t_glass = cabin.glazing_inner_K(t_film, d2[:, 1], d2[:, 4], d2[:, 7], h_in, p.reference.cab_h_forced_W_m2K_per_m_s,
+                                    p.body)
+    return moisture.fog_margin_K(t_glass, x2[:, 7], d2[:, 9]).reshape(shape)
 
 
 def relative_humidity_pct(x, d) -> np.ndarray:

@@ -59,7 +59,7 @@ class CostWeights:
 
 def cost_params(p: PlantParams) -> tuple:
     """The parameters :func:`stage_cost` reads (members of one :meth:`CEMMPC.act_batch` share them)."""
-    return p.battery, p.heat_pump, p.comfort, p.air, p.guards, p.cabin, p.body
+    return p.battery, p.heat_pump, p.comfort, p.air, p.guards, p.cabin, p.body, p.reference
 
 
 def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarray:
@@ -86,7 +86,7 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarra
     t_rad, v = comfort.cabin_comfort_inputs(xc[..., 4], xc[..., 6], uc[..., 1], p.comfort)
     pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, plant.relative_humidity_pct(xc, dc), s.met, s.clo)[0]
     j_pmv = PMV_STRIDE * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
-    j_pmv += PMV_STRIDE * w.fog * np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(xc, uc[..., 1], dc, p), 0.0) ** 2
+    j_pmv += PMV_STRIDE * w.fog * np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(xc, uc, dc, p), 0.0) ** 2
     j += w.co2 * air.rebreathed_fraction(x[..., 5], p.air)
     j += w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
     u0 = np.broadcast_to(np.asarray(u_prev, dtype=float).reshape(-1, 1, N_U), (len(us), 1, N_U))

@@ -251,7 +251,7 @@ class CEMMPC:
         out = []
         for b, (m, o) in enumerate(zip(mpcs, observations)):
             m.mean, m.best = mean[b], best_plan[b]
-            u, fired = m.shield.apply(best_plan[b][0], o)
+            u, fired = m.shield.apply(best_plan[b][0], o, d[b])
             m._info = {"shield": float(fired), "cost": best_j[b]}
             if c.offset_gain > 0.0:
                 m._info["offset_air_K"] = float(m.offset[3])

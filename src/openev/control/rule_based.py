@@ -109,7 +109,7 @@ class RuleBased:
         f_fresh = c.fresh_co2 if self.co2_on else c.fresh_min
         u_blow = c.blow_min + (1.0 - c.blow_min) * d_cab  # R3
         # R7: defog on the windshield sensor, with hysteresis
-        margin = float(plant.fog_margin_K(obs.x, obs.u_prev[1], obs.d, p))
+        margin = float(plant.fog_margin_K(obs.x, obs.u_prev, obs.d, p))
         if margin < c.fog_on_K:
             self.fog_on = True
         elif margin > c.fog_off_K:

@@ -109,12 +109,13 @@ def envelope_heat_W(t_air_K, t_trim_K, t_env_K, q_abs_W, q_ext_W, p: CabinParams
     return q_abs_W + p.h_ae_W_K * (t_air_K - t_env_K) + p.h_ie_W_K * (t_trim_K - t_env_K) + q_ext_W
 
 
-def glazing_inner_K(t_air_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, bp: BodyParams,
+def glazing_inner_K(t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, bp: BodyParams,
                     window: str = "Windshield", iterations: int = 20):
     r"""Inner surface temperature of a window [K]: the thin glass (its conduction and heat capacity
-    neglected against its films) between the cabin air and the outdoors, at steady state.
+    neglected against its films) between the inside film (at ``t_in_K``, coefficient ``h_in``) and
+    the outdoors, at steady state.
 
-    .. math:: h_{in}(T_{air}-T_g) = h_{out}(T_g-T_{amb})
+    .. math:: h_{in}(T_{in}-T_g) = h_{out}(T_g-T_{amb})
               + \varepsilon\sigma\,[F_{sky}\sqrt{F_{sky}}\,(T_g^4-T_{sky}^4) + (1-F_{sky}\sqrt{F_{sky}})(T_g^4-T_{amb}^4)]
 
     with the outside convection and views of :func:`exterior_heat_W` on the window's own tilt
@@ -127,10 +128,10 @@ def glazing_inner_K(t_air_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, 
     a_sky, a_gnd = a["a_sky_m2"] / s.area_m2, a["a_gnd_m2"] / s.area_m2
 
     def net(t):  # heat into the glass per m2 of it
-        return h_in_W_m2K * (t_air_K - t) + exterior_heat_W(t, t_amb_K, t_sky_K, v_air_m_s, 1.0, a_sky, a_gnd,
+        return h_in_W_m2K * (t_in_K - t) + exterior_heat_W(t, t_amb_K, t_sky_K, v_air_m_s, 1.0, a_sky, a_gnd,
                                                              h_forced, bp)
 
-    t = 0.5 * (np.asarray(t_air_K, dtype=float) + np.asarray(t_amb_K, dtype=float))
+    t = 0.5 * (np.asarray(t_in_K, dtype=float) + np.asarray(t_amb_K, dtype=float))
     for _ in range(iterations):
         dt = 1e-4
         slope = (net(t + dt) - net(t - dt)) / (2 * dt)
