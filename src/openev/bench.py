@@ -67,12 +67,14 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
     for b in batches:
         rng = np.random.default_rng(0)
         x = np.column_stack([rng.uniform(0.2, 0.9, b), rng.uniform(280, 320, (b, 2)),
-                             rng.uniform(285, 330, (b, 2)), rng.uniform(420, 2000, b), rng.uniform(260, 340, b)])
+                             rng.uniform(285, 330, (b, 2)), rng.uniform(420, 2000, b), rng.uniform(260, 340, b),
+                             rng.uniform(0.002, 0.015, b)])
         u = rng.uniform(0, 1, (b, 5))
         t_amb = rng.uniform(263, 315, b)
         d = np.column_stack([rng.uniform(-20e3, 60e3, b), t_amb, rng.uniform(0, 1000, b),
                              rng.integers(1, 5, b).astype(float), t_amb - rng.uniform(0, 30, b),
-                             rng.uniform(0, 1200, b), rng.uniform(0, 6000, b), rng.uniform(0, 35, b)])
+                             rng.uniform(0, 1200, b), rng.uniform(0, 6000, b), rng.uniform(0, 35, b),
+                             rng.uniform(0.001, 0.015, b), rng.uniform(8e4, 1.02e5, b)])
 
         def step():
             return plant.step(x, u, d, p, check=False)
@@ -80,7 +82,7 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
         def step_pmv():
             x1 = plant.step(x, u, d, p, check=False)
             t_rad, v = comfort.cabin_comfort_inputs(x1[:, 4], x1[:, 6], u[:, 1], p.comfort)
-            return comfort.pmv_ppd(x1[:, 3], t_rad, v, 40.0, 1.2, 0.5)
+            return comfort.pmv_ppd(x1[:, 3], t_rad, v, plant.relative_humidity_pct(x1, d), 1.2, 0.5)
 
         for label, fn in (("plant step", step), ("plant step + PMV", step_pmv)):
             t = _time(fn, min_time_s)
@@ -234,10 +236,11 @@ def fmu_step_cost(n_steps: int = 400, reps: int = 5) -> list[dict]:
     from .fmu.plant import FMUPlant
     from .plant import PythonPlant
 
-    x0 = np.array([0.8, 303.0, 303.0, 318.0, 325.0, 800.0, 330.0])
+    x0 = np.array([0.8, 303.0, 303.0, 318.0, 325.0, 800.0, 330.0, 0.012])
     u = np.array([0.8, 0.7, 0.5, 0.3, 0.3])
-    # traction, ambient, sun, occupants, a sky 12 K below the air, sun through the glazing and on the body, 15 m/s
-    d = np.tile([10e3, 308.15, 800.0, 2.0, 296.15, 400.0, 3000.0, 15.0], (n_steps, 1))
+    # traction, ambient, sun, occupants, a sky 12 K below the air, sun through the glazing and on the body, 15 m/s,
+    # humid air (dew point 21 degC) at sea level: the evaporator condenses
+    d = np.tile([10e3, 308.15, 800.0, 2.0, 296.15, 400.0, 3000.0, 15.0, 0.016, 101325.0], (n_steps, 1))
     rows = []
     plants = [("FMU plant step (FMPy)", FMUPlant(PlantParams())), ("Python plant step (episode)", PythonPlant())]
     for label, pl in plants:

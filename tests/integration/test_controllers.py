@@ -12,12 +12,14 @@ from openev.vocabulary import Observation
 P = PlantParams()
 
 
-def obs(t_batt=300.0, t_cab=296.0, co2=700.0, t_amb=303.15, time_s=1000.0, key="C"):
-    x = np.array([0.7, t_batt, t_batt, t_cab, t_cab, co2, t_cab])
+def obs(t_batt=300.0, t_cab=296.0, co2=700.0, t_amb=303.15, time_s=1000.0, key="C", w_cab=None):
+    w_amb = 0.008 if t_amb > 288.0 else 0.0015  # a humid summer day (dew point 10.6 degC) or dry winter air
+    w_cab = w_amb if w_cab is None else w_cab
+    x = np.array([0.7, t_batt, t_batt, t_cab, t_cab, co2, t_cab, w_cab])
     sc = scenarios.get(key)
     # disturbances: traction, ambient, sun, occupants, sky 15 K below ambient, sun through the glazing and on
-    # the body, 15 m/s of air over it
-    d = np.array([10e3, t_amb, 500.0, 2.0, t_amb - 15.0, 250.0, 2000.0, 15.0])
+    # the body, 15 m/s of air over it, the outside air's humidity at sea level
+    d = np.array([10e3, t_amb, 500.0, 2.0, t_amb - 15.0, 250.0, 2000.0, 15.0, w_amb, 101325.0])
     return Observation(time_s, x, np.array([0.7, t_batt, t_cab, co2]), d, np.full(5, 0.3), sc, P)
 
 
@@ -70,6 +72,11 @@ def test_shield_guards_fire_and_are_logged():
     assert fired == 0
     _, fired = sh.apply(u0, obs(t_batt=c_to_k(-15.0).item(), t_amb=c_to_k(-10.0).item(), t_cab=c_to_k(20.0).item()))
     assert fired == sh.BITS["pack"]
+    # a recirculated winter cabin as wet as the summer air: the windshield is below its dew point
+    winter = obs(t_amb=c_to_k(-10.0).item(), t_cab=c_to_k(20.0).item(), w_cab=0.008)
+    assert plant.fog_margin_K(winter.x, winter.u_prev, winter.d, P) < 0.0
+    u, fired = sh.apply(u0, winter)
+    assert fired == sh.BITS["fog"] and u[3] == 1.0 and u[1] >= 0.6
 
 
 def test_forecaster_is_seeded_and_exact_on_the_current_step():
@@ -228,7 +235,7 @@ def test_rollout_adds_the_disturbance_estimate_to_every_step():
             x = m.predict(x, u[:, k], d[:, k]) + bias
             ref.append(x)
         np.testing.assert_allclose(xs, np.stack(ref, axis=1), rtol=1e-12, atol=1e-9, err_msg=name)
-        np.testing.assert_array_equal(models.rollout(m, x0, u, d, bias=np.zeros(7)), models.rollout(m, x0, u, d))
+        np.testing.assert_array_equal(models.rollout(m, x0, u, d, bias=np.zeros(vocabulary.N_X)), models.rollout(m, x0, u, d))
     k = predictors["koopman"]  # the lifted propagation shifts only the linear observables: exact on the first step
     np.testing.assert_allclose(models.rollout(k, x0, u, d, bias=bias)[:, 1], k.predict(x0, u[:, 0], d[:, 0]) + bias,
                                rtol=1e-12)

@@ -37,13 +37,13 @@ def test_minute_steps_are_the_plant_cabin():
     drv = ep.drivers(d)
     minute = ep.plant_cabin(d, p.cabin, drv)
     t0 = d.t_mrt_C.iloc[0] + 273.15
-    x = np.array([[0.8, 300.0, 300.0, d.t_zone_C.iloc[0] + 273.15, t0, 420.0, t0]])
+    x = np.array([[0.8, 300.0, 300.0, d.t_zone_C.iloc[0] + 273.15, t0, 420.0, t0, 0.005]])
     # the plant's air loses to ambient through its infiltration: scale it to the IDF's at the site's density
     cab = dataclasses.replace(p.cabin, m_inf_kg_s=ep.infiltration_W_K(p.cabin) / p.cabin.cp_air_J_kgK)
     q = dataclasses.replace(p, cabin=cab)
     for k in range(1, len(d)):
         dk = np.array([[0.0, drv["t_amb_K"][k], 0.0, 0.0, drv["t_sky_K"][k], p.body.tau_glazing * drv["q_glaz_W"][k],
-                        drv["q_body_W"][k], drv["wind_m_s"][k]]])
+                        drv["q_body_W"][k], drv["wind_m_s"][k], 0.005, 101325.0]])  # parked, HVAC off: water is inert
         for _ in range(60):
             x = plant.step(x, np.zeros((1, 5)), dk, q, check=False)
     assert abs(x[0, 3] - 273.15 - minute[-1]) < 0.02

@@ -83,10 +83,14 @@ def test_metrics_on_a_hand_made_frame():
                       "t_core_K": np.full(n, 301.0), "t_surf_K": np.full(n, 300.0), "n_occ": np.full(n, 2.0),
                       "severity": np.full(n, 360.0), "t_batt_K": np.full(n, 300.6),
                       "t_air_K": np.full(n, 295.0), "p_trac_W": np.full(n, 7200.0), "speed_m_s": np.full(n, 10.0),
-                      "p_unmet_W": np.zeros(n), "p_brake_W": np.zeros(n)})
+                      "p_unmet_W": np.zeros(n), "p_brake_W": np.zeros(n), "fog_margin_K": np.full(n, 4.0)})
     f.loc[3, "t_batt_K"] = P.guards.t_batt_max_K + 1.0  # one second above the pack limit
+    f.loc[[1, 2], "fog_margin_K"] = -0.5  # fogged for 2 s, inside the demisting allowance: counted, no violation
     m = metrics.compute(f, P)
     assert m["violation_s"] == 1.0
+    assert m["fog_s"] == 2.0 and m["fog_margin_min_K"] == -0.5  # a trip shorter than the allowance: its minimum
+    late = f.assign(time_s=f.time_s + P.guards.demist_s)
+    assert metrics.compute(late, P)["violation_s"] == 3.0  # after the allowance the fogged seconds count
     assert m["energy_kWh"] == pytest.approx(3600 * 11 / 3.6e6)
     assert m["comfort_rmse"] == pytest.approx(np.sqrt((5 * 1 + 6 * 9) / 11))  # PMV clipped to -3
     assert m["co2_max_ppm"] == 1420 and m["grad_mean_K"] == pytest.approx(1.0)
