@@ -294,3 +294,25 @@ def test_baseline_proposal_bounds_the_chosen_plans_model_cost():
                 worse += mpc.step_info()["cost"] > j_base
                 assert mpc._baseline is None
     assert worse > 0  # the check above can fail: here the random plans alone do not always beat the baseline
+
+
+def test_a_recirculated_winter_cabin_fogs_without_the_guard_and_not_with_it():
+    """Full heat on recirculated air through REAL_cold: the occupants' breath fogs the windshield
+    unless the shield's G4 brings outside air in (fog after the demisting allowance is a violation)."""
+    class Recirculate:
+        name, forecast_horizon = "recirculate", 3
+
+        def __init__(self, shield=None):
+            self.shield = shield
+
+        def act(self, o, forecast=None):
+            u = np.array([1.0, 0.5, 0.3, 0.0, 0.0])
+            return u if self.shield is None else self.shield.apply(u, o, forecast)[0]
+
+    sc = scenarios.get("REAL_cold")
+    fogged = {}
+    for label, shield in (("unguarded", None), ("guarded", control.Shield())):
+        frame, k = episode.run_episode(sc, Recirculate(shield), 100)
+        fogged[label] = float(metrics.violations(frame, P)["fog"].sum())
+        assert k["fog_s"] >= fogged[label]
+    assert fogged["unguarded"] > 1000.0 and fogged["guarded"] == 0.0, fogged

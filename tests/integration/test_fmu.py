@@ -48,12 +48,12 @@ def test_fmu_plant_matches_the_episode_interface_and_refuses_misuse(tmp_path):
     f = fmu.FMUPlant(P)
     try:
         with pytest.raises(RuntimeError, match="reset"):
-            f.advance(np.zeros(5), np.array([[0, 300, 0, 1, 290, 0, 0, 3]]))
+            f.advance(np.zeros(5), np.array([[0, 300, 0, 1, 290, 0, 0, 3, 0.01, 101325.0]]))
         sc = scenarios.get("C")
         x0 = f.reset(sc.initial_state(0))
         np.testing.assert_allclose(x0, sc.initial_state(0))
         with pytest.raises(ValueError, match="outside"):
-            f.advance(np.full(5, 2.0), np.array([[0, 300, 0, 1, 290, 0, 0, 3]]))
+            f.advance(np.full(5, 2.0), np.array([[0, 300, 0, 1, 290, 0, 0, 3, 0.01, 101325.0]]))
         frame, k = episode.run_episode(sc, control.ConstantController([0.5, 0.5, 0.3, 0.3, 0.1]), 0, plant_model=f)
         assert np.isfinite(frame[list(vocabulary.STATES)].to_numpy()).all()
         again, k2 = episode.run_episode(sc, control.ConstantController([0.5, 0.5, 0.3, 0.3, 0.1]), 0, plant_model=f)

@@ -7,7 +7,8 @@ from openev.physics import body, exterior
 
 P = PlantParams()
 X = np.array([0.8, 305.0, 303.0, 318.0, 325.0, 900.0, 330.0, 0.012])
-D = np.array([15e3, 308.15, 800.0, 2.0, 290.0, 300.0, 1800.0, 12.0, 0.014, 101325.0])  # ..., t_sky, q_glaz, q_body, v_air, w_amb, p
+# ..., t_sky, q_glaz, q_body, v_air, w_amb, p_amb
+D = np.array([15e3, 308.15, 800.0, 2.0, 290.0, 300.0, 1800.0, 12.0, 0.014, 101325.0])
 
 
 def test_cabin_and_co2_derivative_by_hand_with_hvac_off():

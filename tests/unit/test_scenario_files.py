@@ -84,7 +84,8 @@ def test_any_epw_and_csv_cycle_by_path_and_their_content_in_the_key(tmp_path):
     shutil.copy(data.epw_path("tampa"), epw)
     (tmp_path / "trip.csv").write_text("time_s,speed_m_s\n" + "".join(f"{t},{min(t, 10) * 1.0}\n" for t in range(30))
                                       + "30,0.0\n")
-    text = GOOD.replace("t_amb_C = 30.0\ni_sol_W_m2 = 500.0\nrh_pct = 40.0", 'site = "city.epw"\nmonth = 7\nday = 15\nstart_hour = 15.0')
+    text = GOOD.replace("t_amb_C = 30.0\ni_sol_W_m2 = 500.0\nrh_pct = 40.0",
+                        'site = "city.epw"\nmonth = 7\nday = 15\nstart_hour = 15.0')
     text = text.replace('cycles = ["udds"]', 'cycles = ["trip.csv", "udds"]')
     spec = str(write(tmp_path, text))
     sc = scenarios.get(spec)

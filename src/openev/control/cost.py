@@ -59,7 +59,8 @@ class CostWeights:
 
 def cost_params(p: PlantParams) -> tuple:
     """The parameters :func:`stage_cost` reads (members of one :meth:`CEMMPC.act_batch` share them)."""
-    return p.battery, p.heat_pump, p.comfort, p.air, p.guards, p.cabin, p.body, p.reference
+    return (p.battery, p.heat_pump, p.comfort, p.air, p.guards.pmv_band, p.guards.fog_guard_K, p.cabin, p.body,
+            p.reference)
 
 
 def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarray:

@@ -212,7 +212,8 @@ class CEMMPC:
                 raise ValueError("act_batch: every MPC must share one prediction model and one MPCConfig")
             if o.time_s != o0.time_s or o.scenario != o0.scenario or cost_params(o.params) != cost_params(o0.params):
                 raise ValueError("act_batch: the members must be at the same instant of one scenario and share "
-                                 "the parameters of the cost (battery, heat pump, comfort, air, PMV band)")
+                                 "the parameters of the cost (battery, heat pump, comfort, air, PMV band, fog guard, "
+                                 "cabin, body, reference)")
         n_mem, n, h = len(mpcs), c.samples, c.horizon
         d = np.stack([m._warm_start(o, f) for m, o, f in zip(mpcs, observations, forecasts)])  # [B, H, 4]
         for m, o in zip(mpcs, observations):

@@ -45,7 +45,7 @@ class Shield:
                 from 300 s before the end of the pull-down allowance (when the low limit starts
                 to count) full compressor and share >= 0.5, so that the pack is above the limit in time
     G4 fog      windshield within ``fog_guard_K`` of the cabin air's dew point one control step
-                ahead under the proposed command, or fogged one step ahead under the defog command
+                ahead under the proposed command, or within half of it under the defog command
                 (:meth:`fog_margin_ahead_K`, at the fastest air over the glass of the preview's next
                 two steps; now, it is what a production car's windshield humidity sensor reports):
                 fresh air = 1 and blower >= 0.6 (defog), in cooling also compressor >= 0.3 (the
@@ -94,11 +94,11 @@ class Shield:
         cooling = bool(heatpump.is_cooling(obs.t_amb_K, obs.params.heat_pump))
         fired = 0
         # G4 fires when the proposal brings the glass within the guard, or when defogging one step
-        # later would already fog (switching to outside air cools the defrost jet)
+        # later would leave less than half of it (switching to outside air cools the defrost jet)
         # at the fastest air over the glass of this step and the next (a preview's, when there is one)
         v = float(obs.d[7]) if forecast is None else float(max(obs.d[7], np.max(np.asarray(forecast)[:2, 7])))
         fog = (self.fog_margin_ahead_K(u, obs, v_air_m_s=v) < g.fog_guard_K
-               or self.fog_margin_ahead_K(u, obs, self.defog(u, cooling), v_air_m_s=v) < 0.0)
+               or self.fog_margin_ahead_K(u, obs, self.defog(u, cooling), v_air_m_s=v) < 0.5 * g.fog_guard_K)
         if co2 >= g.co2_guard_ppm:
             u[3] = max(u[3], c.fresh_min_guard)
             u[1] = max(u[1], c.blow_min_guard)
