@@ -128,6 +128,13 @@ def test_cost_penalises_what_the_metrics_score():
     u2 = us.copy()
     u2[1, :, 0] = 0.9  # more compressor power
     assert control.stage_cost(xs, u2, o.u_prev, d, o, w)[1] > base[1]
+    # a winter cabin: the same states, one of them with the breath of a recirculated trip (fogging glass)
+    cold = obs(t_amb=c_to_k(-10.0).item(), t_cab=c_to_k(20.0).item())
+    xw, dw = np.tile(cold.x, (2, h + 1, 1)), np.tile(cold.d, (h, 1))
+    xw[1, 1:, 7] = 0.008
+    assert plant.fog_margin_K(xw[1, 1:], us[1], dw, P).max() < 0.0
+    j = control.stage_cost(xw, us, cold.u_prev, dw, cold, w)
+    assert j[1] - j[0] > w.fog * P.guards.fog_guard_K ** 2  # the fog term, beyond what RH does to PMV
 
 
 def test_violations_respect_the_pulldown_allowance():

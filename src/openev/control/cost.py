@@ -13,6 +13,7 @@ from ..units import J_PER_KWH, c_to_k
 from ..vocabulary import CONTROL_DT_S, N_U, Observation
 
 PMV_STRIDE = 2  # the MPC cost evaluates PMV on every PMV_STRIDE-th horizon step
+FOG_STEPS = 12  # ... and the fog margin on those of the first FOG_STEPS
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,8 @@ class CostWeights:
                  (100 ppm)^2 above ``co2_soft_ppm`` (keeps the peak down)
     ``move``     per ||u_k - u_{k-1}||^2
     ``fog``      per K^2 of predicted fog margin below the shield's ``fog_guard_K`` (on the
-                 PMV steps; the shield's G4 is the hard guard, this lets the plan see it coming)
+                 PMV steps of the first ``FOG_STEPS``; the shield's G4 is the hard guard, this
+                 lets the plan see it coming)
 
     The values were chosen on development seeds 100-104, disjoint from the evaluation seeds
     0-14 (:data:`openev.experiments.DESIGN_STEPS` records the selection, ``make design`` reruns
@@ -87,7 +89,9 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarra
     t_rad, v = comfort.cabin_comfort_inputs(xc[..., 4], xc[..., 6], uc[..., 1], p.comfort)
     pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, plant.relative_humidity_pct(xc, dc), s.met, s.clo)[0]
     j_pmv = PMV_STRIDE * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
-    j_pmv += PMV_STRIDE * w.fog * np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(xc, uc, dc, p), 0.0) ** 2
+    nf = FOG_STEPS // PMV_STRIDE  # the windshield over the next two minutes (fog builds in seconds; the shield guards it)
+    fog = np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(xc[:, :nf], uc[:, :nf], dc[:, :nf], p), 0.0) ** 2
+    j_pmv[:, :nf] += PMV_STRIDE * w.fog * fog
     j += w.co2 * air.rebreathed_fraction(x[..., 5], p.air)
     j += w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
     u0 = np.broadcast_to(np.asarray(u_prev, dtype=float).reshape(-1, 1, N_U), (len(us), 1, N_U))
