@@ -30,6 +30,7 @@ MEANING = {
     "t_trim_K": "interior temperature (seats, dashboard: trim and internal mass)",
     "co2_ppm": "cabin CO2 concentration",
     "t_env_K": "outer envelope temperature (shell and glazing, the node the outdoors acts on)",
+    "w_cab": "humidity ratio of the cabin air (kg of water per kg of dry air)",
     # inputs
     "u_comp": "compressor command (share of the heat pump's electrical power)",
     "u_blow": "cabin blower command",
@@ -45,6 +46,8 @@ MEANING = {
     "q_glaz_W": "solar power the glazing transmits (oriented windows, incidence-angle transmittance)",
     "q_body_W": "irradiance times area on the sunlit opaque body (before its absorptance)",
     "v_air_m_s": "air speed over the body: the wind and the vehicle's own speed",
+    "w_amb": "humidity ratio of the outside air (the weather file's dew point and pressure)",
+    "p_amb_Pa": "barometric pressure",
     # observed
     "t_batt_K": "capacity-weighted pack temperature (what the BMS reports)",
     "t_cab_K": "cabin air temperature as a sensor reads it",
@@ -57,9 +60,11 @@ MEANING = {
     "p_brake_W": "regeneration above the pack's charge limit (to the friction brakes)",
     "i_A": "pack current (positive on discharge)",
     "q_gen_W": "Joule heat of the pack",
-    "q_cab_hvac_W": "HVAC heat into the cabin air (negative when cooling)",
+    "q_cab_hvac_W": "sensible HVAC heat into the cabin air (negative when cooling)",
     "q_batt_hvac_W": "HVAC heat into the battery plates (negative when cooling)",
     "cop": "coefficient of performance of the heat pump",
+    "q_lat_W": "latent heat of the water the evaporator condenses (the rest of the cabin's cooling duty)",
+    "m_cond_kg_s": "water the evaporator condenses",
 }
 
 
