@@ -156,5 +156,6 @@ report.write_values("humidity", {
     "ColdGainNoFogPct": (float(gain["without it"]), ".1f"),
     "ColdNoFogViolationRuleS": (float(agg.loc[("without it", "rule_based"), "fog_violation_s"]), ".0f"),
     "ColdNoFogViolationMpcS": (float(agg.loc[("without it", "mpc"), "fog_violation_s"]), ".0f"),
+    "HumidityColdSeed": (0, "d"), "HumidityCfSeeds": (len(seeds), "d"),
 })
 tab
