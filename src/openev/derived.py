@@ -190,8 +190,17 @@ def closed_loop(runs: pd.DataFrame) -> Derived:
         vals[f"MainWorstValue{tag}"] = (float(by.loc[c, worst.metric]), ".3f")
         vals[f"MainWorstPmv{tag}"] = (float(by.loc[c, "comfort_rmse"]), ".2f")
         vals[f"MainWorstGrad{tag}"] = (float(by.loc[c, "grad_mean_K"]), ".2f")
+        vals[f"MainWorstEnergy{tag}"] = (float(by.loc[c, "energy_kWh"]), ".3f")
     vals["MainWorstSeedsAgainst"] = (int((g[(g.scenario == worst.scenario) & (g.metric == worst.metric)].gain_pct
                                           <= 0).sum()), "d")
+    # every mean that is not positive, worst first, in words the paper prints ("the comfort of A hot-soak
+    # (-5.0\,\%)"), and the energy of each controller in those scenarios
+    bad = st[st.mean_gain_pct <= 0].sort_values("mean_gain_pct")
+    words = [f"the {metrics.LABELS[r.metric][0].lower() + metrics.LABELS[r.metric][1:]} of {scenario_label(r.scenario)} "
+             f"(${r.mean_gain_pct:.1f}$\\,\\%)" for r in bad.itertuples()]
+    vals["MainNotPositiveList"] = (", ".join(words[:-1]) + " and " + words[-1] if len(words) > 1
+                                   else words[0] if words else "none")
+    vals["MainNotPositive"] = (len(bad), "d")
     out.values("closed_loop", vals)
     return out
 
