@@ -36,10 +36,11 @@ def _worst(df, col):
     return f"{r['scenario']}/{r['metric']}"
 
 
-@pytest.mark.xfail(strict=True, reason="on the three-node cabin with its weather-file exterior, 29/30: REAL_cold's energy "
-                   "-1.1 % (4.857 vs 4.802 kWh, +0.054 kWh) while its PMV RMS is 1.96 against the rule-based 2.61 and its "
-                   "pack gradient 0.30 against 1.81 K: in the cold the MPC buys comfort with heat; the design, frozen "
-                   "before these runs, already showed this cell at -0.83 % on the development seeds")
+@pytest.mark.xfail(strict=True, reason="with humidity in the loop, 27/30: A's comfort -5.0 % (PMV RMS 1.80 vs 1.72 for "
+                   "1.550 vs 1.915 kWh: the latent load of SC03's humid air takes capacity and the MPC settles for a warmer, "
+                   "wetter cabin), REAL_cold's energy -1.2 % (4.860 vs 4.802 kWh for PMV RMS 2.08 vs 2.69 and a gradient of "
+                   "0.27 vs 1.81 K), REAL_hot's comfort -0.7 % (1.260 vs 1.252); the design, frozen before these runs, "
+                   "showed the same three cells on the development seeds (-5.1, -1.1, -1.6 %)")
 def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     n_pos = int((stats.mean_gain_pct > 0).sum())
     neg = stats[stats.mean_gain_pct <= 0]
@@ -50,10 +51,10 @@ def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="on the three-node cabin with its weather-file exterior, 29/30 (max p_Holm 0.0018, "
-                   "min rank-biserial -1.00): REAL_cold's energy is significant and unanimous the other way (the MPC uses "
-                   "more on all 15 seeds, mean 4.857 vs 4.802 kWh) for a PMV RMS of 1.96 against 2.61; the MPC's design "
-                   "was frozen before these runs")
+@pytest.mark.xfail(strict=True, reason="with humidity in the loop, 26/30 (max p_Holm 0.11, min rank-biserial -1.00): A's "
+                   "comfort and REAL_cold's energy are significant and unanimous the other way (all 15 seeds), REAL_hot's "
+                   "comfort is mixed (p_Holm 0.11, r -0.48) and A's gradient is +41.9 % but not unanimous (r 0.98); the "
+                   "MPC's design was frozen before these runs")
 def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert set(stats.n) == {len(ex.MAIN_SEEDS)}
     good = (stats.p_holm < 0.01) & (stats.rbc == 1.0)
