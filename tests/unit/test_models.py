@@ -133,7 +133,7 @@ def test_koopman_recovers_a_linear_system_exactly():
 def test_models_round_trip_through_their_files(small, tmp_path):
     x, u, d, xn = small.pairs()
     z = models.features(x, u, d)
-    learned = [models.BlackBox(MLP((20, 8, 7), seed=2, skip=True), Scaler.fit(z), Scaler.fit(xn - x)),
+    learned = [models.BlackBox(MLP((z.shape[1], 8, x.shape[1]), seed=2, skip=True), Scaler.fit(z), Scaler.fit(xn - x)),
               _sciml(small)[0],
               models.Koopman.fit(models.Dictionary("rbf", 5, Scaler.fit(x), Scaler.fit(x)(x[:5])),
                                      Scaler.fit(d), True, x, u, d, xn)]
