@@ -229,10 +229,11 @@ def test_act_batch_refuses_members_that_cannot_share_a_rollout():
 def test_rollout_adds_the_disturbance_estimate_to_every_step():
 
     rng = np.random.default_rng(5)
-    x0 = np.tile([0.7, 305.0, 304.0, 310.0, 312.0, 800.0, 315.0], (6, 1)) + rng.normal(0, 0.5, (6, 7))
+    x0 = np.tile([0.7, 305.0, 304.0, 310.0, 312.0, 800.0, 315.0, 0.012], (6, 1))
+    x0[:, :7] += rng.normal(0, 0.5, (6, 7))
     u = rng.uniform(0.1, 0.9, (6, 7, 5))
-    d = np.tile([8e3, 308.0, 600.0, 2.0, 295.0, 250.0, 1500.0, 12.0], (6, 7, 1))
-    bias = np.array([0.0, 0.01, -0.02, 0.3, 0.1, 0.0, -0.1])
+    d = np.tile([8e3, 308.0, 600.0, 2.0, 295.0, 250.0, 1500.0, 12.0, 0.014, 101325.0], (6, 7, 1))
+    bias = np.array([0.0, 0.01, -0.02, 0.3, 0.1, 0.0, -0.1, 0.0])
     predictors = runner._models()
     for name in ("nominal", "sciml", "oracle", "blackbox"):
         m = predictors[name]
@@ -253,7 +254,7 @@ def test_offset_estimate_converges_to_a_constant_model_error():
     cfg = control.MPCConfig(horizon=6, samples=32, iterations=1, first_iterations=1, offset_gain=0.3)
     mpc = control.CEMMPC(model, cfg)
     mpc.reset(scenarios.get("A"), 0)
-    err = np.array([0.0, 0.02, -0.01, 0.5, 0.2, 0.0, 0.1])  # the "plant" runs warmer than the model in the cabin
+    err = np.array([0.0, 0.02, -0.01, 0.5, 0.2, 0.0, 0.1, 0.0])  # the "plant" runs warmer than the model in the cabin
     o = obs(t_cab=c_to_k(30.0).item(), key="A", time_s=0.0)
     n = 12
     for k in range(n):
@@ -262,7 +263,7 @@ def test_offset_estimate_converges_to_a_constant_model_error():
         o = Observation(o.time_s + 10.0, x, plant.observe(x, P), o.d, u, o.scenario, P)
     mpc._update_offset(o)  # the estimate after n observed steps
     np.testing.assert_allclose(mpc.offset, err * (1.0 - 0.7 ** n), rtol=1e-9, atol=1e-15)
-    assert mpc.offset[[0, 5]].tolist() == [0.0, 0.0]  # SOC and CO2 are never offset
+    assert mpc.offset[[0, 5, 7]].tolist() == [0.0, 0.0, 0.0]  # SOC, CO2 and water are never offset
     # the last decision planned with the estimate of n - 1 observed steps
     assert mpc.step_info()["offset_air_K"] == pytest.approx(err[3] * (1.0 - 0.7 ** (n - 1)), rel=1e-9)
     with pytest.raises(ValueError, match="offset_gain"):
