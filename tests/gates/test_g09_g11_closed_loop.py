@@ -64,10 +64,11 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="636/660 (worst battery.c_core_J_K*0.8 REAL_cold/energy_kWh -3.0 %): REAL_cold's "
-                   "energy, already -1.1 % unperturbed, under 20 of 22 variants (-0.16 to -3.0 %); REAL_cold's CO2 and "
-                   "health under a heavier core (-0.43, -0.07 %); REAL_hot's comfort under a weaker cooling COP (-1.7 %); "
-                   "A's comfort under the same (-0.02 %)")
+@pytest.mark.xfail(strict=True, reason="with humidity in the loop, 590/660 over 22 variants (worst battery.c_core_J_K*1.2 "
+                   "A/grad_mean_K -36.7 %, a gradient of hundredths of a kelvin): the three cells that fail unperturbed "
+                   "fail under most variants (A's comfort 22/22, -3.1 to -5.7 %; REAL_cold's energy 21/22, -0.19 to -3.4 %; "
+                   "REAL_hot's comfort 19/22, down to -9.2 %), plus A's gradient (3), E's comfort (4, at most -0.7 %) and "
+                   "REAL_cold's CO2 (1, -0.05 %)")
 def test_g11_gains_stay_positive_under_perturbation(gate):
     means = ex.sensitivity_cells(ex.load("sensitivity")).reset_index()
     n_pos = int((means.gain_pct > 0).sum())

@@ -57,9 +57,10 @@ def test_every_scenario_runs_on_the_fmu(gate):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="29/30 on the FMU as on the Python plant (G09): REAL_cold's energy -0.8 % (4.847 vs "
-                   "4.809 kWh) for a PMV RMS of 1.88 against 2.51; the FMU agrees with the Python plant open loop within "
-                   "0.006 K (cabin) and 0.0003 K (pack)")
+@pytest.mark.xfail(strict=True, reason="with humidity in the loop, 27/30 on the FMU (seed 0): A's comfort -3.6 % and "
+                   "REAL_cold's energy -1.4 %, the cells that fail on the Python plant (G09), and A's gradient -1.2 % (a "
+                   "gradient of hundredths of a kelvin); max FMU-Python gap 12.9 pp; the FMU agrees with the Python "
+                   "references open loop (G12's cross-check)")
 def test_all_gains_are_positive_on_the_fmu(gate):
     """The gains recomputed from the FMU closed-loop runs of the run engine (results/runs/fmu.csv)."""
     tab = derived.fmu_gains(ex.load(ex.FMU_EXPERIMENT), ex.load("main"))
