@@ -350,15 +350,20 @@ def evaluate(models: dict, sets: dict[str, Dataset], params: PlantParams | None 
             with np.errstate(all="ignore"):
                 xm = rollout(m, x0, u, d)
                 if np.isfinite(xm).all():
-                    row |= physics_penalties_row(xm, u, d, xt, params)
+                    row |= physics_penalties_row(xm, u, d, xt, params, prior=getattr(m, "nominal", None))
             rows.append(row)
     return pd.DataFrame(rows)
 
 
-def physics_penalties_row(xm, u, d, xt, params) -> dict[str, float]:
-    """Physics penalties and conservation errors (against the nominal laws and the plant) of rollouts ``xm``."""
+def physics_penalties_row(xm, u, d, xt, params, prior=None) -> dict[str, float]:
+    """Physics penalties and conservation errors (against the nominal laws and the plant) of rollouts ``xm``.
+
+    The laws are those of the model's own physics prior (Sci-ML's nominal model with its fitted COP,
+    which the evaporator's condensate depends on), else of :class:`Nominal`; SOC and CO2 do not
+    depend on the COP, the water does wherever the coil is wet.
+    """
     pen = physics_penalties(xm, u, d, params)
-    nominal = Nominal(params)
+    nominal = prior if prior is not None else Nominal(params)
     # conservation: each step's SOC, CO2 and water against the nominal charge/CO2/water law applied to the
     # model's own previous state, and against the true plant trajectory
     prev = xm[:, :-1].reshape(-1, N_X)
