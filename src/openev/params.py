@@ -187,11 +187,11 @@ class CabinParams(_Checked):
                           "interior surface layers (seats, dashboard) active on trip time scales: the reference's sum")
     c_env_J_K: float = P(4.8e4, "J/K", 1e4, 3e5, "reduced",
                          "outer envelope (glazing, roof, doors, floor): the reference's sum")
-    h_at_W_K: float = P(37.6, "W/K", 5.0, 400.0, "reduced", "air-to-interior convection")
-    h_ae_W_K: float = P(84.9, "W/K", 5.0, 400.0, "reduced", "air-to-envelope convection (inner faces of shell and glass)")
-    h_ie_W_K: float = P(19.5, "W/K", 0.0, 400.0, "reduced",
+    h_at_W_K: float = P(38.2, "W/K", 5.0, 400.0, "reduced", "air-to-interior convection")
+    h_ae_W_K: float = P(86.1, "W/K", 5.0, 400.0, "reduced", "air-to-envelope convection (inner faces of shell and glass)")
+    h_ie_W_K: float = P(18.8, "W/K", 0.0, 400.0, "reduced",
                         "interior-to-envelope long-wave exchange (dashboard, seats to the inner faces of shell and glass)")
-    h_forced_W_m2K_per_m_s: float = P(3.89, "W/(m2.K)/(m/s)", 0.5, 6.0, "reduced",
+    h_forced_W_m2K_per_m_s: float = P(3.92, "W/(m2.K)/(m/s)", 0.5, 6.0, "reduced",
                                       "forced part of the outside convection per m/s of air speed over the body")
     beta_trim: float = P(1.0, "1", 0.0, 1.0, "reduced", "share of the transmitted sun absorbed by the interior")
     m_inf_kg_s: float = P(0.004, "kg/s", 0.0, 0.05, "assumed", "infiltration of outside air (~4 air changes/h)")

@@ -28,6 +28,7 @@ latent heat gains, table 1).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from . import psychro
@@ -39,6 +40,23 @@ def mixed_humidity(w_cab, w_amb, f_fresh):
 
 
 COIL_NEWTON = 6  # Newton steps of coil_apparatus_K (its duty residual is below 1e-8 W after 6 over the plant's range)
+
+
+@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64, float64, int64)"], cache=True)
+def _coil_apparatus(q, t_mix, w_mix, m_blow, p, bypass, cp, iterations):
+    a = m_blow * cp * (1.0 - bypass)
+    if not (a > 0.0):
+        return t_mix
+    q = max(q, 0.0)
+    t_dry = t_mix - q / a
+    if not (w_mix > psychro.saturation_humidity_ratio_scalar(t_dry, p)[0]):
+        return t_dry
+    b = a * psychro.H_VAPORISATION_J_KG / cp
+    t = t_mix  # right of the root: h(T_mix) = b (w_mix - w_s(T_mix)) - Q <= 0 for unsaturated air
+    for _ in range(iterations):
+        w_s, slope = psychro.saturation_humidity_ratio_scalar(t, p)
+        t = t + (a * (t_mix - t) + b * (w_mix - w_s) - q) / (a + b * slope)
+    return t
 
 
 def coil_apparatus_K(q_coil_W, t_mix_K, w_mix, m_blow_kg_s, p_Pa, bypass, cp_air_J_kgK, iterations: int = COIL_NEWTON):
@@ -54,23 +72,10 @@ def coil_apparatus_K(q_coil_W, t_mix_K, w_mix, m_blow_kg_s, p_Pa, bypass, cp_air
     point the coil is wet and the smooth balance (without the max, concave and decreasing in
     ``T_adp``) is solved by Newton from the entering air temperature, right of the root for
     unsaturated air, from where the iterates fall monotonically onto it.  With no air flow (or
-    no duty) the apparatus is at the entering air.
+    no duty) the apparatus is at the entering air.  Compiled: the scalar kernel ``_coil_apparatus``
+    on every element (a dry coil skips the Newton steps).
     """
-    q = np.maximum(np.asarray(q_coil_W, dtype=float), 0.0)
-    t_mix, w_mix = np.asarray(t_mix_K, dtype=float), np.asarray(w_mix, dtype=float)
-    a = np.asarray(m_blow_kg_s, dtype=float) * cp_air_J_kgK * (1.0 - bypass)
-    flow = a > 0.0
-    a_safe = np.where(flow, a, 1.0)
-    t_dry = t_mix - np.where(flow, q, 0.0) / a_safe
-    b = a_safe * psychro.H_VAPORISATION_J_KG / cp_air_J_kgK
-    w_s, _ = psychro.saturation_humidity_ratio(t_dry, p_Pa)
-    wet = flow & (w_mix > w_s)
-    t = t_mix  # right of the root: h(T_mix) = b (w_mix - w_s(T_mix)) - Q <= 0 for unsaturated air
-    for _ in range(iterations):
-        w_s, slope = psychro.saturation_humidity_ratio(t, p_Pa)
-        h = a_safe * (t_mix - t) + b * (w_mix - w_s) - q
-        t = t + h / (a_safe + b * slope)
-    return np.where(wet, t, t_dry)
+    return _coil_apparatus(q_coil_W, t_mix_K, w_mix, m_blow_kg_s, p_Pa, bypass, cp_air_J_kgK, iterations)
 
 
 def coil_leaving_humidity(w_in, t_coil_K, p_Pa, bypass):

@@ -1,15 +1,19 @@
 """Moist air: saturation pressure, humidity ratio, dew point, enthalpy (ASHRAE Fundamentals, ch. 1).
 
-One function per relation (floats or arrays of any shape; temperatures in kelvin, pressures in Pa)::
+One function per relation (temperatures in kelvin, pressures in Pa).  The saturation relations are
+scalar kernels compiled by numba, vectorised for floats and arrays of any shape
+(``saturation_pressure_Pa``, ``saturation_humidity_ratio``, ``dew_point_K``) and called as they are
+by the compiled coil; the others are numpy expressions::
 
     ln p_ws = C1/T + C2 + C3 T + C4 T^2 + C5 T^3 + C6 T^4 + C7 ln T     (ice, T < 273.15 K)
     ln p_ws = C8/T + C9 + C10 T + C11 T^2 + C12 T^3 + C13 ln T           (liquid water)
-                                                                     saturation_pressure_Pa()
-    d p_ws / dT                                                        saturation_pressure_slope_Pa_K()
-    W_s = 0.621945 p_ws / (p - p_ws), and dW_s/dT                      saturation_humidity_ratio()
-    W   = 0.621945 p_w / (p - p_w)                                     humidity_ratio()
+                                                          ln_saturation_pressure() (scalar)
+    d ln p_ws / dT                                          ln_saturation_pressure_slope() (scalar)
+    p_ws, d p_ws / dT               saturation_pressure_Pa(), saturation_pressure_slope_Pa_K()
+    W_s = 0.621945 p_ws / (p - p_ws), and dW_s/dT     saturation_humidity_ratio_scalar() (scalar)
+    W   = 0.621945 p_w / (p - p_w)                            humidity_ratio_scalar() (scalar)
     p_w = p W / (0.621945 + W)                                         vapour_pressure_Pa()
-    T_dp: p_ws(T_dp) = p_w                                             dew_point_K()
+    T_dp: p_ws(T_dp) = p_w                                         dew_point_scalar() (scalar)
     h   = 1006 t + W (2.501e6 + 1860 t),  t in degC                    enthalpy_J_kg()
 
 References
@@ -21,6 +25,9 @@ the moist-air enthalpy (eq. 30) and the tabulated thermodynamic properties (tabl
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from ..units import ZERO_C_K
@@ -34,36 +41,88 @@ CP_VAPOUR_J_KGK = 1860.0
 H_VAPORISATION_J_KG = 2.501e6  # at 0 degC
 
 
+# The saturation relations are scalar kernels compiled by numba (one home per equation, used by
+# the vectorised functions below and by the compiled coil of openev.physics.moisture): the hot
+# paths call them on every prediction substep.
+@numba.njit(cache=True)
+def ln_saturation_pressure(t):
+    """ln p_ws [ln Pa] at ``t`` [K] (scalar): Hyland-Wexler over ice below the triple point, over liquid water above."""
+    if t < ZERO_C_K:
+        c1, c2, c3, c4, c5, c6, c7 = _ICE
+        return c1 / t + c2 + c3 * t + c4 * t ** 2 + c5 * t ** 3 + c6 * t ** 4 + c7 * math.log(t)
+    c8, c9, c10, c11, c12, c13 = _WATER
+    return c8 / t + c9 + c10 * t + c11 * t ** 2 + c12 * t ** 3 + c13 * math.log(t)
+
+
+@numba.njit(cache=True)
+def ln_saturation_pressure_slope(t):
+    """d ln p_ws / dT [1/K] at ``t`` [K] (scalar, analytic)."""
+    if t < ZERO_C_K:
+        c1, c2, c3, c4, c5, c6, c7 = _ICE
+        return -c1 / t ** 2 + c3 + 2 * c4 * t + 3 * c5 * t ** 2 + 4 * c6 * t ** 3 + c7 / t
+    c8, c9, c10, c11, c12, c13 = _WATER
+    return -c8 / t ** 2 + c10 + 2 * c11 * t + 3 * c12 * t ** 2 + c13 / t
+
+
+@numba.njit(cache=True)
+def humidity_ratio_scalar(p_w, p):
+    """Humidity ratio [kg water / kg dry air] of air at total pressure ``p`` with vapour pressure ``p_w`` (scalar)."""
+    return EPS_WATER_AIR * p_w / (p - p_w)
+
+
+@numba.njit(cache=True)
+def saturation_humidity_ratio_scalar(t, p):
+    """(W_s, dW_s/dT) of saturated air at ``t`` [K] and total pressure ``p`` [Pa] (scalar)."""
+    p_ws = math.exp(ln_saturation_pressure(t))
+    return (humidity_ratio_scalar(p_ws, p),
+            EPS_WATER_AIR * p * p_ws * ln_saturation_pressure_slope(t) / (p - p_ws) ** 2)
+
+
+@numba.njit(cache=True)
+def dew_point_scalar(p_w, iterations):
+    """Dew (or frost) point [K] of vapour pressure ``p_w`` [Pa] (scalar): Newton on ln p_ws from 280 K
+    (monotonic and nearly linear in 1/T, so a handful of steps converge to machine precision)."""
+    target = math.log(p_w)
+    t = 280.0
+    for _ in range(iterations):
+        step = (ln_saturation_pressure(t) - target) / ln_saturation_pressure_slope(t)
+        t = t - step
+        if abs(step) < 1e-12:
+            break
+    return t
+
+
+@numba.vectorize(["float64(float64)"], cache=True)
 def saturation_pressure_Pa(t_K):
     """Saturation pressure of water vapour [Pa]: over ice below the triple point, over liquid water above."""
-    t = np.asarray(t_K, dtype=float)
-    c1, c2, c3, c4, c5, c6, c7 = _ICE
-    c8, c9, c10, c11, c12, c13 = _WATER
-    ice = c1 / t + c2 + c3 * t + c4 * t ** 2 + c5 * t ** 3 + c6 * t ** 4 + c7 * np.log(t)
-    water = c8 / t + c9 + c10 * t + c11 * t ** 2 + c12 * t ** 3 + c13 * np.log(t)
-    return np.exp(np.where(t < ZERO_C_K, ice, water))
+    return math.exp(ln_saturation_pressure(t_K))
 
 
+@numba.vectorize(["float64(float64)"], cache=True)
 def saturation_pressure_slope_Pa_K(t_K):
     """Derivative of :func:`saturation_pressure_Pa` with respect to temperature [Pa/K] (analytic)."""
-    t = np.asarray(t_K, dtype=float)
-    c1, c2, c3, c4, c5, c6, c7 = _ICE
-    c8, c9, c10, c11, c12, c13 = _WATER
-    ice = -c1 / t ** 2 + c3 + 2 * c4 * t + 3 * c5 * t ** 2 + 4 * c6 * t ** 3 + c7 / t
-    water = -c8 / t ** 2 + c10 + 2 * c11 * t + 3 * c12 * t ** 2 + c13 / t
-    return saturation_pressure_Pa(t) * np.where(t < ZERO_C_K, ice, water)
+    return math.exp(ln_saturation_pressure(t_K)) * ln_saturation_pressure_slope(t_K)
+
+
+@numba.vectorize(["float64(float64, float64)"], cache=True)
+def _saturation_w(t_K, p_Pa):
+    return saturation_humidity_ratio_scalar(t_K, p_Pa)[0]
+
+
+@numba.vectorize(["float64(float64, float64)"], cache=True)
+def _saturation_w_slope(t_K, p_Pa):
+    return saturation_humidity_ratio_scalar(t_K, p_Pa)[1]
 
 
 def saturation_humidity_ratio(t_K, p_Pa):
     """Humidity ratio of saturated air at ``t_K`` [kg/kg] and its slope with temperature [kg/(kg K)]."""
-    p_ws, p = saturation_pressure_Pa(t_K), np.asarray(p_Pa, dtype=float)
-    return EPS_WATER_AIR * p_ws / (p - p_ws), EPS_WATER_AIR * p * saturation_pressure_slope_Pa_K(t_K) / (p - p_ws) ** 2
+    return _saturation_w(t_K, p_Pa), _saturation_w_slope(t_K, p_Pa)
 
 
+@numba.vectorize(["float64(float64, float64)"], cache=True)
 def humidity_ratio(p_w_Pa, p_Pa):
     """Humidity ratio [kg water / kg dry air] of air at total pressure ``p_Pa`` with vapour pressure ``p_w_Pa``."""
-    p_w = np.asarray(p_w_Pa, dtype=float)
-    return EPS_WATER_AIR * p_w / (np.asarray(p_Pa, dtype=float) - p_w)
+    return humidity_ratio_scalar(p_w_Pa, p_Pa)
 
 
 def vapour_pressure_Pa(w, p_Pa):
@@ -72,20 +131,14 @@ def vapour_pressure_Pa(w, p_Pa):
     return np.asarray(p_Pa, dtype=float) * w / (EPS_WATER_AIR + w)
 
 
+@numba.vectorize(["float64(float64, int64)"], cache=True)
+def _dew_point(p_w_Pa, iterations):
+    return dew_point_scalar(p_w_Pa, iterations)
+
+
 def dew_point_K(p_w_Pa, iterations: int = 30):
-    """Dew (or frost) point [K] of vapour pressure ``p_w_Pa``: the root of ``p_ws(T) = p_w`` by Newton on
-    ``ln p_ws`` (monotonic and nearly linear in 1/T, so a handful of steps converge to machine precision)."""
-    target = np.log(np.asarray(p_w_Pa, dtype=float))
-    t = np.full(np.shape(target), 280.0)
-    for _ in range(iterations):
-        h = 1e-3
-        f = np.log(saturation_pressure_Pa(t)) - target
-        slope = (np.log(saturation_pressure_Pa(t + h)) - np.log(saturation_pressure_Pa(t - h))) / (2 * h)
-        step = f / slope
-        t = t - step
-        if np.all(np.abs(step) < 1e-12):
-            break
-    return t
+    """Dew (or frost) point [K] of vapour pressure ``p_w_Pa`` (:func:`dew_point_scalar` on every element)."""
+    return _dew_point(p_w_Pa, iterations)
 
 
 def relative_humidity_pct(t_K, w, p_Pa):
