@@ -90,6 +90,31 @@ def plant_step_throughput(batches=(1, 256, 4096), min_time_s: float = 0.5) -> li
     return rows
 
 
+def pmv_throughput(batches=(1, 960, 4096), min_time_s: float = 0.5) -> list[dict]:
+    """Evaluations per second of the benchmark's PMV/PPD kernel and of pythermalcomfort's
+    ``pmv_ppd_iso`` (the reference it is tested equal to) on the same cabin states."""
+    from pythermalcomfort.models import pmv_ppd_iso
+
+    rows = []
+    for b in batches:
+        rng = np.random.default_rng(0)
+        t_air = rng.uniform(283, 313, b)
+        t_rad, v, rh = t_air + rng.uniform(-5, 5, b), rng.uniform(0.1, 1.0, b), rng.uniform(20, 80, b)
+        met, clo = np.full(b, 1.2), np.full(b, 0.5)
+
+        def own():
+            return comfort.pmv_ppd(t_air, t_rad, v, rh, met, clo)
+
+        def reference():
+            return pmv_ppd_iso(tdb=t_air - 273.15, tr=t_rad - 273.15, vr=v, rh=rh, met=met, clo=clo,
+                               model="7730-2005", limit_inputs=False, round_output=False)
+
+        for label, fn in (("PMV/PPD (openev kernel)", own), ("PMV/PPD (pythermalcomfort pmv_ppd_iso)", reference)):
+            t = _time(fn, min_time_s)
+            rows.append({"benchmark": label, "batch": b, **t, "state_steps_per_s": b / t["seconds_per_call"]})
+    return rows
+
+
 def _load_models(p: PlantParams, what: str) -> dict:
     """The committed prediction models, or ``{}`` (with a message) when they are not trained yet."""
     try:
@@ -268,6 +293,7 @@ def main(argv=None) -> int:
     rows = plant_step_throughput(min_time_s=t_min) + prediction_throughput(min_time_s=t_min)
     rows += rollout_cost(min_time_s=t_min)
     rows += fmu_step_cost()
+    rows += pmv_throughput()
     rows += mpc_decision_times(names=["sciml", "nominal"] if args.quick else None)
     rows += mpc_lockstep_times(n_members=4 if args.quick else 15)
     ref_after = reference_kernels(t_min)

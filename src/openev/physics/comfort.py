@@ -1,11 +1,20 @@
 """Thermal comfort: PMV/PPD (ISO 7730) and the occupant's radiant and air-speed inputs.
 
-PMV/PPD are computed by pythermalcomfort (tartarini2020), vectorised, ISO 7730:2005
-edition.  Celsius appears only here, at the edge where the standard uses it.
+PMV/PPD follow ISO 7730:2005 (iso7730), clause 4 and the program of its Annex D: the clothing
+surface temperature from the fixed-point iteration of Annex D (the same damped iteration, start
+and 0.00015 tolerance on t_cl/100), then the heat balance.  The kernel is a compiled scalar
+function (numba) vectorised for arrays: an MPC decision evaluates it on every sample of every
+horizon step, where pythermalcomfort's (tartarini2020) input validation and ``**0.25`` cost more
+than the balance itself.  A test keeps it equal to pythermalcomfort's ``pmv_ppd_iso``
+(ISO 7730-2005 model) to 1e-9 over the whole input range the plant visits.  Celsius appears
+only here, at the edge where the standard uses it.
 """
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from ..params import ComfortParams
@@ -14,22 +23,81 @@ from ..units import ZERO_C_K
 PMV_SCALE = 3.0  # the seven-point thermal sensation scale ends at +-3
 
 
+MET_W_M2 = 58.15  # 1 met (iso7730)
+CLO_M2K_W = 0.155  # 1 clo (iso7730)
+ANNEX_D_TOL = 0.00015  # Annex D's stopping tolerance on t_cl / 100
+ANNEX_D_MAX_ITER = 150
+
+
+@numba.njit(cache=True)
+def pmv_scalar(ta, tr, var, rh, met, clo):
+    """PMV (ISO 7730:2005) of air at ``ta`` [degC], mean radiant ``tr`` [degC], relative air speed
+    ``var`` [m/s], ``rh`` [%], activity ``met`` [met] and clothing ``clo`` [clo] (no external work).
+
+    Returns NaN if Annex D's iteration has not converged after 150 steps."""
+    pa = rh * 10.0 * math.exp(16.6536 - 4030.183 / (ta + 235.0))  # water vapour pressure [Pa]
+    icl = CLO_M2K_W * clo
+    m = met * MET_W_M2
+    mw = m  # no external work
+    fcl = 1.0 + 1.29 * icl if icl <= 0.078 else 1.05 + 0.645 * icl
+    hcf = 12.1 * math.sqrt(var)
+    taa, tra = ta + 273.0, tr + 273.0  # the standard's program uses 273
+    tcla = taa + (35.5 - ta) / (3.5 * (6.45 * icl + 0.1))
+    p1 = icl * fcl
+    p2, p3, p4 = 3.96 * p1, 100.0 * p1, p1 * taa
+    tr4 = (tra / 100.0) ** 2
+    tr4 = tr4 * tr4
+    p5 = 308.7 - 0.028 * mw + p2 * tr4
+    xn, xf = tcla / 100.0, tcla / 50.0
+    hc = hcf
+    n = 0
+    while abs(xn - xf) > ANNEX_D_TOL:
+        xf = 0.5 * (xf + xn)
+        hcn = 2.38 * math.sqrt(math.sqrt(abs(100.0 * xf - taa)))
+        hc = max(hcn, hcf)
+        xf2 = xf * xf
+        xn = (p5 + p4 * hc - p2 * xf2 * xf2) / (100.0 + p3 * hc)
+        n += 1
+        if n > ANNEX_D_MAX_ITER:
+            return math.nan
+    tcl = 100.0 * xn - 273.0
+    xn2 = xn * xn
+    loss = (3.05e-3 * (5733.0 - 6.99 * mw - pa)                 # diffusion through the skin
+            + (0.42 * (mw - MET_W_M2) if mw > MET_W_M2 else 0.0)  # sweating
+            + 1.7e-5 * m * (5867.0 - pa)                       # latent respiration
+            + 0.0014 * m * (34.0 - ta)                          # dry respiration
+            + 3.96 * fcl * (xn2 * xn2 - tr4)                    # radiation
+            + fcl * hc * (tcl - ta))                            # convection
+    return (0.303 * math.exp(-0.036 * m) + 0.028) * (mw - loss)
+
+
+@numba.njit(cache=True)
+def ppd_scalar(pmv):
+    """PPD [%] of a PMV (ISO 7730:2005, eq. 5)."""
+    return 100.0 - 95.0 * math.exp(-0.03353 * pmv ** 4 - 0.2179 * pmv ** 2)
+
+
+@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+def _pmv(ta, tr, var, rh, met, clo):
+    return pmv_scalar(ta, tr, var, rh, met, clo)
+
+
+@numba.vectorize(["float64(float64)"], cache=True)
+def _ppd(pmv):
+    return ppd_scalar(pmv)
+
+
 def pmv_ppd(t_air_K, t_rad_K, air_speed_m_s, rh_pct, met, clo):
-    """PMV and PPD [%] per ISO 7730:2005, vectorised (pythermalcomfort).
+    """PMV and PPD [%] per ISO 7730:2005 (:func:`pmv_scalar`), broadcast over arrays of any shape.
 
     The standard's validity range is not enforced here: the plant visits hot-soak and
     cold-start cabins far outside it.  Callers that aggregate PMV clip it to the scale's
     ends (+-3, see :func:`pmv_clipped`); PPD saturates at 100 % by itself.
     """
-    from pythermalcomfort.models import pmv_ppd_iso
-
-    ta = np.atleast_1d(np.asarray(t_air_K, dtype=float)) - ZERO_C_K
-    shape = ta.shape
-    b = lambda v: np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()  # noqa: E731
-    r = pmv_ppd_iso(tdb=ta.ravel(), tr=b(np.asarray(t_rad_K, float) - ZERO_C_K), vr=b(air_speed_m_s),
-                    rh=b(rh_pct), met=b(met), clo=b(clo), model="7730-2005",
-                    limit_inputs=False, round_output=False)
-    return np.asarray(r.pmv, dtype=float).reshape(shape), np.asarray(r.ppd, dtype=float).reshape(shape)
+    pmv = _pmv(np.asarray(t_air_K, dtype=float) - ZERO_C_K, np.asarray(t_rad_K, dtype=float) - ZERO_C_K,
+               air_speed_m_s, rh_pct, met, clo)
+    pmv = np.atleast_1d(pmv)
+    return pmv, _ppd(pmv)
 
 
 def pmv_clipped(pmv):
