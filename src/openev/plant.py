@@ -23,10 +23,14 @@ Every function is pure and vectorised over a leading batch axis ``B``: ``x[B, 8]
 
 from __future__ import annotations
 
+from collections import namedtuple
+
+import numba
 import numpy as np
 
 from .params import PlantParams
 from .physics import air, battery, cabin, heatpump, moisture, psychro
+from .physics.kernel import compiled_params, kernel, where
 from .units import S_PER_H
 from .vocabulary import DISTURBANCE_RANGE, DISTURBANCES, DT_S, FLOW_COLUMNS, INPUTS, N_D, N_U, N_X, STATE_RANGE, STATES
 
@@ -81,29 +85,27 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return x, u, d
 
 
-def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
-    """Every power and heat flow of one instant [W] (and the current [A]).
+# every flow of an instant, in the order :func:`instant` computes them
+FLOW_NAMES = ("p_comp_W", "p_blow_W", "p_pump_W", "p_hvac_W", "p_load_W", "p_unmet_W", "p_brake_W", "p_trac_W",
+              "v_oc_V", "r0_ohm", "i_A", "q_gen_W", "cop", "q_avail_W", "q_cab_hvac_W", "q_batt_hvac_W", "q_lat_W",
+              "m_cond_kg_s", "w_sup", "m_blow_kg_s", "q_hp_amb_W", "cooling", "g_cs_W_K", "q_batt_amb_W", "q_tr_W",
+              "q_abs_W", "q_occ_W", "q_env_W", "m_fresh_kg_s", "q_fresh_W", "q_air_trim_W", "co2_gen_ppm_m3_s",
+              "water_gen_kg_s")
+Flows = namedtuple("Flows", FLOW_NAMES)
+Flows.__doc__ = "Every power and heat flow of an instant (:func:`instant`)."
+_FLOW_INDEX = tuple(FLOW_NAMES.index(c) for c in FLOW_COLUMNS)
 
-    Parameters
-    ----------
-    x : numpy.ndarray, shape (B, 8)
-    u : numpy.ndarray, shape (B, 5)
-    d : numpy.ndarray, shape (B, 10)
-    p : PlantParams
 
-    Returns
-    -------
-    dict of numpy.ndarray, shape (B,)
-        Signs: ``q_cab_hvac_W`` and ``q_batt_hvac_W`` are the sensible heat *into* the cabin
-        air and the battery surface (negative when cooling); ``q_lat_W`` (>= 0) is the latent
-        heat of the water the evaporator condenses (``m_cond_kg_s``), the rest of the cabin
-        duty; ``q_hp_amb_W`` is heat the refrigerant circuit rejects to ambient; ``p_*`` are
-        electrical powers drawn from the pack.
-    """
+@kernel
+def instant(x, u, d, p):
+    """Every flow of one instant (:class:`Flows`), from the state ``x``, the inputs ``u`` and the
+    disturbances ``d`` indexed by their vocabulary positions: one row each in compiled code, or
+    their columns (``x.T``) from numpy.  ``p`` is the parameter set (or its
+    :func:`~openev.physics.kernel.compiled_params`).  :func:`flows` documents the signs."""
     b, hp, cab = p.battery, p.heat_pump, p.cabin
-    soc, t_core, t_surf, t_air, t_trim, co2, t_env, w_cab = x.T
-    u_comp, u_blow, u_pump, f_fresh, s_batt = u.T
-    p_trac, t_amb, i_sol, n_occ, t_sky, q_glaz, q_body, v_air, w_amb, p_amb = d.T
+    soc, t_core, t_surf, t_air, t_env, w_cab = x[0], x[1], x[2], x[3], x[6], x[7]
+    u_comp, u_blow, u_pump, f_fresh, s_batt = u[0], u[1], u[2], u[3], u[4]
+    p_trac, t_amb, n_occ, t_sky, q_glaz, q_body, v_air, w_amb, p_amb = d[0], d[1], d[3], d[4], d[5], d[6], d[7], d[8], d[9]
 
     # heat pump: one capacity, split by s_batt, saturated by the approach temperatures
     cooling = heatpump.is_cooling(t_amb, hp)
@@ -122,9 +124,9 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
 
     # evaporator: in cooling the cabin duty dries the air as well as cooling it (heating leaves the water alone)
     w_mix = moisture.mixed_humidity(w_cab, w_amb, f_fresh)
-    t_adp = moisture.coil_apparatus_K(np.where(cooling, -q_cab, 0.0), t_mix, w_mix, m_blow, p_amb, hp.coil_bypass,
+    t_adp = moisture.coil_apparatus_K(where(cooling, -q_cab, 0.0), t_mix, w_mix, m_blow, p_amb, hp.coil_bypass,
                                       cab.cp_air_J_kgK)
-    w_sup = np.where(cooling, moisture.coil_leaving_humidity(w_mix, t_adp, p_amb, hp.coil_bypass), w_mix)
+    w_sup = where(cooling, moisture.coil_leaving_humidity(w_mix, t_adp, p_amb, hp.coil_bypass), w_mix)
     m_cond = moisture.condensate_kg_s(m_blow, w_mix, w_sup)
     q_lat = moisture.latent_heat_W(m_cond)
 
@@ -132,64 +134,144 @@ def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
     # regeneration beyond the charge limit goes to the friction brakes
     p_demand = p_trac + p.vehicle.p_aux_W + p_hvac
     pack = battery.pack_current(soc, t_core, p_demand, b)
-    p_load = pack["p_load_W"]
+    p_load = pack.p_load_W
 
     m_fresh = cabin.outside_air_kg_s(f_fresh, m_blow, cab)
-    return {
-        "p_comp_W": p_comp, "p_blow_W": p_blow, "p_pump_W": p_pump, "p_hvac_W": p_hvac,
-        "p_load_W": p_load, "p_unmet_W": np.maximum(p_demand - p_load, 0.0),
-        "p_brake_W": np.maximum(p_load - p_demand, 0.0), "p_trac_W": p_load - p.vehicle.p_aux_W - p_hvac,
-        "v_oc_V": pack["v_oc_V"], "r0_ohm": pack["r0_ohm"], "i_A": pack["i_A"], "q_gen_W": pack["q_gen_W"],
-        "cop": cop, "q_avail_W": q_avail, "q_cab_hvac_W": q_cab + q_lat, "q_batt_hvac_W": q_bat,
-        "q_lat_W": q_lat, "m_cond_kg_s": m_cond, "w_sup": w_sup, "m_blow_kg_s": m_blow,
-        "q_hp_amb_W": p_comp - q_cab - q_bat, "cooling": cooling.astype(float),
-        "g_cs_W_K": battery.core_surface_conductance(u_pump, b),
-        "q_batt_amb_W": b.ha_W_K * (t_surf - t_amb),
-        "q_tr_W": q_glaz, "q_abs_W": cabin.body_absorbed_W(q_body, p.body),
-        "q_occ_W": cabin.occupant_heat_W(n_occ, cab),
-        "q_env_W": cabin.envelope_exterior_W(t_env, t_amb, t_sky, v_air, cab, p.body), "m_fresh_kg_s": m_fresh,
-        "q_fresh_W": m_fresh * cab.cp_air_J_kgK * (t_amb - t_air),
-        "q_air_trim_W": cab.h_at_W_K * (t_air - t_trim),
-        "co2_gen_ppm_m3_s": air.co2_generation_ppm_m3_s(n_occ, p.air),
-        "water_gen_kg_s": n_occ * p.air.water_gen_kg_s,
-    }
+    return Flows(
+        p_comp, p_blow, p_pump, p_hvac,
+        p_load, np.maximum(p_demand - p_load, 0.0), np.maximum(p_load - p_demand, 0.0), p_load - p.vehicle.p_aux_W - p_hvac,
+        pack.v_oc_V, pack.r0_ohm, pack.i_A, pack.q_gen_W,
+        cop, q_avail, q_cab + q_lat, q_bat, q_lat, m_cond, w_sup, m_blow,
+        p_comp - q_cab - q_bat, where(cooling, 1.0, 0.0),
+        battery.core_surface_conductance(u_pump, b), b.ha_W_K * (t_surf - t_amb),
+        q_glaz, cabin.body_absorbed_W(q_body, p.body), cabin.occupant_heat_W(n_occ, cab),
+        cabin.envelope_exterior_W(t_env, t_amb, t_sky, v_air, cab, p.body), m_fresh,
+        m_fresh * cab.cp_air_J_kgK * (t_amb - t_air), cab.h_at_W_K * (t_air - x[4]),
+        air.co2_generation_ppm_m3_s(n_occ, p.air), n_occ * p.air.water_gen_kg_s)
+
+
+@kernel
+def rates(x, f, d, p):
+    """Time derivatives of the eight states (a tuple in vocabulary order) from the flows ``f`` of
+    :func:`instant`, each from its :mod:`openev.physics` balance (``x``, ``d`` as in :func:`instant`)."""
+    b, cab = p.battery, p.cabin
+    t_core, t_surf, t_air, t_trim, co2, t_env, w_cab = x[1], x[2], x[3], x[4], x[5], x[6], x[7]
+    t_amb = d[1]
+    q_cs = f.g_cs_W_K * (t_core - t_surf)
+    g_amb = cabin.air_to_ambient_W_K(f.m_fresh_kg_s, cab)
+    return (battery.soc_rate(f.i_A, b),
+            battery.core_heat_W(f.q_gen_W, q_cs) / b.c_core_J_K,
+            battery.surface_heat_W(q_cs, f.q_batt_hvac_W, f.p_pump_W, t_surf, t_amb, b.ha_W_K) / b.c_surf_J_K,
+            cabin.air_heat_W(t_air, t_trim, t_env, t_amb, f.q_cab_hvac_W, f.p_blow_W, f.q_occ_W, f.q_tr_W, g_amb,
+                             cab) / cab.c_air_J_K,
+            cabin.trim_heat_W(t_air, t_trim, t_env, f.q_tr_W, cab) / cab.c_trim_J_K,
+            air.co2_rate_ppm_s(co2, f.m_fresh_kg_s, f.co2_gen_ppm_m3_s, cab, p.air),
+            cabin.envelope_heat_W(t_air, t_trim, t_env, f.q_abs_W, f.q_env_W, cab) / cab.c_env_J_K,
+            moisture.moisture_rate_kg_s(w_cab, d[8], f.w_sup, f.m_blow_kg_s, cab.m_inf_kg_s,
+                                        f.water_gen_kg_s) / cabin.dry_air_kg(cab))
+
+
+@numba.njit(cache=True)
+def _flows_rows(x, u, d, pv, out):
+    p = pv[0]
+    for i in range(out.shape[0]):
+        f = instant(x[i], u[i], d[i], p)
+        for j in range(len(f)):
+            out[i, j] = f[j]
+
+
+@numba.njit(cache=True)
+def _step_row(x, u, d, p, dt, x_next, flows_out):
+    """One Euler step of one row into ``x_next`` (and its flows into ``flows_out``, if it has room)."""
+    f = instant(x, u, d, p)
+    r = rates(x, f, d, p)
+    for j in range(len(r)):
+        x_next[j] = x[j] + dt * r[j]
+    x_next[0] = min(max(x_next[0], 0.0), 1.0)
+    for j in range(flows_out.shape[0]):
+        flows_out[j] = f[j]
+
+
+@numba.njit(cache=True)
+def _step_rows(x, u, d, pv, dt, x_next, flows_out):
+    p = pv[0]
+    for i in range(x_next.shape[0]):
+        _step_row(x[i], u[i], d[i], p, dt, x_next[i], flows_out[i])
+
+
+@numba.njit(cache=True)
+def _hold_rows(x0, u, d_block, pv, dt, xs, flows_out):
+    """Steps under held ``u`` through the rows of ``d_block``: the states after each step into ``xs``."""
+    p = pv[0]
+    x = x0.copy()
+    for k in range(xs.shape[0]):
+        _step_row(x, u, d_block[k], p, dt, xs[k], flows_out[k])
+        x[:] = xs[k]
+
+
+def _rows(x, u, d):
+    """``x``, ``u``, ``d`` broadcast to one batch size (size-1 batches repeat without copying)."""
+    n = max(len(x), len(u), len(d))
+    if len(x) == len(u) == len(d):
+        return x, u, d
+    return tuple(np.broadcast_to(a, (n, a.shape[1])) for a in (x, u, d))
+
+
+def flows(x, u, d, p: PlantParams) -> dict[str, np.ndarray]:
+    """Every power and heat flow of one instant [W] (and the current [A]): :func:`instant`, compiled, on every row.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (B, 8)
+    u : numpy.ndarray, shape (B, 5)
+    d : numpy.ndarray, shape (B, 10)
+    p : PlantParams
+
+    Returns
+    -------
+    dict of numpy.ndarray, shape (B,)
+        Signs: ``q_cab_hvac_W`` and ``q_batt_hvac_W`` are the sensible heat *into* the cabin
+        air and the battery surface (negative when cooling); ``q_lat_W`` (>= 0) is the latent
+        heat of the water the evaporator condenses (``m_cond_kg_s``), the rest of the cabin
+        duty; ``q_hp_amb_W`` is heat the refrigerant circuit rejects to ambient; ``p_*`` are
+        electrical powers drawn from the pack.
+    """
+    x, u, d = _rows(*(np.asarray(a, dtype=float) for a in (x, u, d)))
+    out = np.empty((len(x), len(FLOW_NAMES)))
+    _flows_rows(x, u, d, compiled_params(p), out)
+    return dict(zip(FLOW_NAMES, out.T))
 
 
 def derivatives(x, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
-    """Time derivatives of the eight states from the flows of :func:`flows` (each from its :mod:`openev.physics` balance)."""
-    b, cab = p.battery, p.cabin
-    _, t_core, t_surf, t_air, t_trim, co2, t_env, w_cab = x.T
-    t_amb = d[:, 1]
-    q_cs = f["g_cs_W_K"] * (t_core - t_surf)
-    dx = np.empty((f["i_A"].shape[0], N_X))
-    dx[:, 0] = battery.soc_rate(f["i_A"], b)
-    dx[:, 1] = battery.core_heat_W(f["q_gen_W"], q_cs) / b.c_core_J_K
-    dx[:, 2] = battery.surface_heat_W(q_cs, f["q_batt_hvac_W"], f["p_pump_W"], t_surf, t_amb, b.ha_W_K) / b.c_surf_J_K
-    g_amb = cabin.air_to_ambient_W_K(f["m_fresh_kg_s"], cab)
-    dx[:, 3] = cabin.air_heat_W(t_air, t_trim, t_env, t_amb, f["q_cab_hvac_W"], f["p_blow_W"], f["q_occ_W"],
-                                f["q_tr_W"], g_amb, cab) / cab.c_air_J_K
-    dx[:, 4] = cabin.trim_heat_W(t_air, t_trim, t_env, f["q_tr_W"], cab) / cab.c_trim_J_K
-    dx[:, 5] = air.co2_rate_ppm_s(co2, f["m_fresh_kg_s"], f["co2_gen_ppm_m3_s"], cab, p.air)
-    dx[:, 6] = cabin.envelope_heat_W(t_air, t_trim, t_env, f["q_abs_W"], f["q_env_W"], cab) / cab.c_env_J_K
-    dx[:, 7] = moisture.moisture_rate_kg_s(w_cab, d[:, 8], f["w_sup"], f["m_blow_kg_s"], cab.m_inf_kg_s,
-                                           f["water_gen_kg_s"]) / cabin.dry_air_kg(cab)
-    return dx
+    """Time derivatives of the eight states ``[B, 8]`` from the flows of :func:`flows` (:func:`rates` on the columns)."""
+    x, d = np.asarray(x, dtype=float), np.asarray(d, dtype=float)
+    return np.stack(np.broadcast_arrays(*rates(x.T, Flows(**{k: f[k] for k in FLOW_NAMES}), d.T, p)), axis=1)
 
 
-def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_flows: bool = False):
+def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_flows: bool = False,
+         compiled: bool = True):
     """Advance the plant by ``dt_s`` (explicit Euler) under held ``u`` and ``d``.
 
     Returns ``x_next`` (and the flows of the step if ``with_flows``).  ``check=False``
     skips :func:`validate` for inner loops whose inputs are known to be admissible.
+    ``compiled=False`` runs the same source (:func:`instant`, :func:`rates`) under numpy instead
+    of numba, so that a test can swap a closure of :mod:`openev.physics` in at run time.
     """
     if check:
         x, u, d = validate(x, u, d)
         if not (np.isfinite(dt_s) and dt_s > 0.0):
             raise ValueError(f"dt_s must be a positive, finite step in seconds, got {dt_s!r}")
-    f = flows(x, u, d, p)
-    x_next = x + dt_s * derivatives(x, f, d, p)
-    np.clip(x_next[:, 0], 0.0, 1.0, out=x_next[:, 0])
-    return (x_next, f) if with_flows else x_next
+    x, u, d = _rows(*(np.asarray(a, dtype=float) for a in (x, u, d)))
+    if not compiled:
+        f = instant(x.T, u.T, d.T, p)
+        x_next = x + dt_s * np.stack(np.broadcast_arrays(*rates(x.T, f, d.T, p)), axis=1)
+        np.clip(x_next[:, 0], 0.0, 1.0, out=x_next[:, 0])
+        f = {k: np.broadcast_to(v, (len(x),)) for k, v in f._asdict().items()}
+        return (x_next, f) if with_flows else x_next
+    x_next = np.empty((len(x), N_X))
+    out = np.empty((len(x), len(FLOW_NAMES) if with_flows else 0))
+    _step_rows(x, u, d, compiled_params(p), float(dt_s), x_next, out)
+    return (x_next, dict(zip(FLOW_NAMES, out.T))) if with_flows else x_next
 
 
 def supply_air_K(x, u, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
@@ -320,13 +402,10 @@ class PythonPlant:
         validate(self.x, u, d_block[:1])
         n = len(d_block)
         xs = np.empty((n, N_X))
-        rec = {k: np.empty(n) for k in FLOW_COLUMNS}
-        x = self.x
-        for k in range(n):
-            x, f = step(x, u, d_block[k:k + 1], self.params, check=False, with_flows=True)
-            xs[k] = x[0]
-            for c in FLOW_COLUMNS:
-                rec[c][k] = f[c][0]
+        out = np.empty((n, len(FLOW_NAMES)))
+        _hold_rows(self.x[0], u[0], d_block, compiled_params(self.params), float(DT_S), xs, out)
+        rec = {c: out[:, j].copy() for c, j in zip(FLOW_COLUMNS, _FLOW_INDEX)}
+        x = xs[-1:].copy() if n else self.x
         if not np.isfinite(xs).all():
             raise FloatingPointError("plant state became non-finite")
         self.x = x

@@ -39,7 +39,7 @@ def _plant_with_nominal_closures(monkeypatch):
     monkeypatch.setattr(heatpump, "saturate", heatpump.ideal_limit)
     x = X.copy()
     for _ in range(vocabulary.SUBSTEPS):
-        x = plant.step(x, U, D, P)
+        x = plant.step(x, U, D, P, compiled=False)  # numpy runs the patched closures; compiled code cannot
     return x
 
 

@@ -82,13 +82,13 @@ def test_charge_current_limit_ramps_with_temperature_and_tapers_with_soc():
 
 def test_pack_clips_regeneration_to_the_charge_limit():
     cold = battery.pack_current(0.6, 268.15, -40e3, B)  # -5 degC: below the ramp, nothing accepted
-    assert cold["p_load_W"] == 0.0 and cold["i_A"] == 0.0
+    assert cold.p_load_W == 0.0 and cold.i_A == 0.0
     warm = battery.pack_current(0.6, 298.15, -80e3, B)
-    assert warm["i_A"] == pytest.approx(-140.0)  # the current sits at the limit
+    assert warm.i_A == pytest.approx(-140.0)  # the current sits at the limit
     v, r = battery.ocv(0.6, B), battery.r0(298.15, B)
-    assert warm["p_load_W"] == pytest.approx(-(v * 140.0 + r * 140.0**2))
+    assert warm.p_load_W == pytest.approx(-(v * 140.0 + r * 140.0**2))
     small = battery.pack_current(0.6, 298.15, -5e3, B)  # inside the limit: unchanged
-    assert small["p_load_W"] == -5e3
+    assert small.p_load_W == -5e3
 
 
 def test_aging_has_a_cold_plating_branch_only_under_charge():

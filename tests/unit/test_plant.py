@@ -76,6 +76,33 @@ def test_batch_equals_rows():
     np.testing.assert_array_equal(batch, rows)
 
 
+def test_compiled_step_is_its_source_run_by_numpy():
+    """The compiled plant (numba, row by row) and the same source run by numpy on whole columns
+    agree to round-off on states and on every flow, in cooling and heating, wet and dry coils,
+    and over a whole held block (:class:`openev.plant.PythonPlant`)."""
+    rng = np.random.default_rng(2)
+    xs = X + rng.normal(0, [0.05, 3, 3, 5, 5, 200, 5, 0.003], (256, 8))
+    xs[:, 7] = np.clip(xs[:, 7], 0.001, 0.03)
+    us = rng.uniform(0, 1, (256, 5))
+    ds = np.abs(D + rng.normal(0, [20e3, 12, 150, 0, 10, 150, 600, 8, 0.004, 2e3], (256, 10)))
+    ds[:, 2] = np.minimum(ds[:, 2], 1200.0)
+    assert (ds[:, 1] < P.heat_pump.t_mode_switch_K).any() and (ds[:, 1] >= P.heat_pump.t_mode_switch_K).any()
+    fast, f_fast = plant.step(xs, us, ds, P, with_flows=True)
+    slow, f_slow = plant.step(xs, us, ds, P, with_flows=True, compiled=False)
+    np.testing.assert_allclose(fast, slow, rtol=1e-13, atol=1e-300)
+    assert (f_fast["m_cond_kg_s"] > 0).any() and (f_fast["m_cond_kg_s"] == 0).any()  # wet and dry coils
+    for k in plant.FLOW_NAMES:
+        np.testing.assert_allclose(f_fast[k], f_slow[k], rtol=1e-12, atol=1e-9, err_msg=k)
+    held = plant.PythonPlant(P)
+    held.reset(xs[0])
+    block, rec = held.advance(us[0], np.repeat(ds[:1], 10, axis=0))
+    x = xs[:1]
+    for k in range(10):
+        x, f = plant.step(x, us[:1], ds[:1], P, with_flows=True, compiled=False)
+        np.testing.assert_allclose(block[k], x[0], rtol=1e-13)
+        assert rec["q_lat_W"][k] == pytest.approx(f["q_lat_W"][0], rel=1e-12, abs=1e-9)
+
+
 @pytest.mark.parametrize("bad_u, match", [
     ([1.2, 0, 0, 0, 0], "u_comp.*outside"), ([0, 0, 0, -0.1, 0], "f_fresh.*outside"),
     ([0, np.nan, 0, 0, 0], "u_blow.*NaN"), ([0, 0, 0, 0, np.inf], "s_batt.*NaN"),

@@ -100,7 +100,7 @@ class SciML:
         x = np.atleast_2d(np.asarray(x0, dtype=float))
         nom, net, n = self.nominal, self.net, N_X
         u_t, d_t = np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1)  # [H, B, .]
-        pre = nom._inputs(u_t, d_t)
+        pre = nom._packed_inputs(u_t, d_t)  # [H, B, F]
         ud = np.concatenate([u_t, d_t], axis=2)
         a_ud = ud @ self._w0[n:] + self._b0
         s_ud = ud @ self._ws[n:] + self._bs if net.skip else None
@@ -108,7 +108,7 @@ class SciML:
         xs = np.empty((len(x), u_seq.shape[1] + 1, n))
         xs[:, 0] = x
         for k in range(u_seq.shape[1]):
-            out, (q_cab, q_bat) = nom._advance(x, {name: v[k] for name, v in pre.items()})
+            out, (q_cab, q_bat) = nom._advance(x, pre[k])
             y = self._forward_rest(x @ self._w0[:n] + a_ud[k], None if s_ud is None else x @ self._ws[:n] + s_ud[k])
             out[:, TEMPS] += y[:, :NT] * sig + mu
             out[:, 2] += y[:, NT + 1] * q_bat * self._k_surf

@@ -30,10 +30,12 @@ the evaporator, as in the plant.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from ..params import PlantParams
 from ..physics import air, battery, cabin, heatpump, moisture
+from ..physics.kernel import compiled_params, kernel, where
 from ..vocabulary import CONTROL_DT_S, DT_S, N_D, N_U, N_X, SUBSTEPS, TEMPS
 from .base import broadcast
 
@@ -61,6 +63,93 @@ def charge_weights(substeps: int) -> np.ndarray:
     return w
 
 
+IDEAL_LIMIT, TANH_LIMIT = 0, 1  # the approach limit: the request up to the limit, or the plant's tanh
+# the state-independent terms of a step (PhysicsModel._inputs), in the compiled step's layout
+H_FIELDS = ("q_cab", "q_bat", "cooling", "sign", "f_fresh", "m_blow", "u_pump", "p_blow", "p_pump", "p_demand",
+            "g_cs", "m_fresh", "q_tr", "q_abs", "t_sky", "v_air", "q_occ", "g_air", "t_amb", "n_occ", "w_amb",
+            "p_amb", "water_gen")
+(Q_CAB, Q_BAT, COOLING, SIGN, F_FRESH, M_BLOW, U_PUMP, P_BLOW, P_PUMP, P_DEMAND, G_CS, M_FRESH, Q_TR, Q_ABS, T_SKY,
+ V_AIR, Q_OCC, G_AIR, T_AMB, N_OCC, W_AMB, P_AMB, WATER_GEN) = range(len(H_FIELDS))
+
+
+@kernel
+def limited_W(q_request_W, q_max_W, kind):
+    """Heat delivered [W] against the approach limit ``q_max_W``: the ideal limit (``IDEAL_LIMIT``,
+    :func:`openev.physics.heatpump.ideal_limit`) or the plant's ``tanh`` (``TANH_LIMIT``,
+    :func:`openev.physics.heatpump.saturate`)."""
+    if kind == TANH_LIMIT:
+        return heatpump.saturate(q_request_W, q_max_W)
+    return heatpump.ideal_limit(q_request_W, q_max_W)
+
+
+@kernel
+def delivered_W(q_cab_req, q_bat_req, sign, f_fresh, m_blow, u_pump, cooling, t_amb, t_air, t_surf, p, kind):
+    """Cabin and battery HVAC heat [W] (signed) under the approach-temperature limits."""
+    hp = p.heat_pump
+    t_mix = heatpump.mixed_air_K(f_fresh, t_amb, t_air)
+    q_cab_max = heatpump.supply_limit_W(m_blow, t_mix, cooling, hp, p.cabin.cp_air_J_kgK)
+    q_bat_max = heatpump.loop_limit_W(u_pump, t_surf, cooling, hp)
+    return sign * limited_W(q_cab_req, q_cab_max, kind), sign * limited_W(q_bat_req, q_bat_max, kind)
+
+
+@kernel
+def latent_W(cooling, f_fresh, m_blow, t_amb, t_air, w, w_amb, p_amb, q_cab, p):
+    """The evaporator's latent heat [W] and condensate [kg/s] (cooling: the cabin duty ``-q_cab``
+    split at the coil, :func:`openev.physics.moisture.coil_apparatus_K`)."""
+    hp, cab = p.heat_pump, p.cabin
+    t_mix = heatpump.mixed_air_K(f_fresh, t_amb, t_air)
+    w_mix = moisture.mixed_humidity(w, w_amb, f_fresh)
+    t_adp = moisture.coil_apparatus_K(where(cooling, -q_cab, 0.0), t_mix, w_mix, m_blow, p_amb, hp.coil_bypass,
+                                      cab.cp_air_J_kgK)
+    w_sup = where(cooling, moisture.coil_leaving_humidity(w_mix, t_adp, p_amb, hp.coil_bypass), w_mix)
+    m_cond = moisture.condensate_kg_s(m_blow, w_mix, w_sup)
+    return moisture.latent_heat_W(m_cond), m_cond
+
+
+@numba.njit(cache=True)
+def _advance_rows(x, h, pv, kind, substeps, dt, w_charge, out, q_first):
+    """One control step of every row of ``x`` (``substeps`` Euler steps of ``dt``) into ``out``, and
+    the first substep's HVAC heats into ``q_first``."""
+    p = pv[0]
+    b, cab = p.battery, p.cabin
+    m_a = cabin.dry_air_kg(cab)
+    n_euler = SUBSTEPS // substeps  # the plant's 1 s steps per substep
+    for r in range(x.shape[0]):
+        hr = h[r]
+        cooling = hr[COOLING] > 0.5
+        t_amb = hr[T_AMB]
+        soc, t_core, t_surf, t_air, t_trim = x[r, 0], x[r, 1], x[r, 2], x[r, 3], x[r, 4]
+        t_env, w = x[r, 6], x[r, 7]
+        charge = 0.0  # the plant's sum of 1 s currents, from the substep currents
+        for m in range(substeps):
+            pack = battery.pack_current(soc, t_core, hr[P_DEMAND], b)
+            i = pack.i_A
+            q_cab, q_bat = delivered_W(hr[Q_CAB], hr[Q_BAT], hr[SIGN], hr[F_FRESH], hr[M_BLOW], hr[U_PUMP], cooling,
+                                       t_amb, t_air, t_surf, p, kind)
+            q_lat, m_cond = latent_W(cooling, hr[F_FRESH], hr[M_BLOW], t_amb, t_air, w, hr[W_AMB], hr[P_AMB], q_cab, p)
+            if m == 0:
+                q_first[0, r], q_first[1, r] = q_cab, q_bat
+            q_cab = q_cab + q_lat  # the sensible part reaches the air
+            w = moisture.humidity_after_euler_steps(w, hr[W_AMB], hr[M_FRESH], hr[WATER_GEN] - m_cond, n_euler,
+                                                    DT_S, m_a)
+            charge += w_charge[m] * i
+            q_cs = hr[G_CS] * (t_core - t_surf)
+            soc = soc + dt * battery.soc_rate(i, b)
+            t_core_n = t_core + dt * battery.core_heat_W(pack.q_gen_W, q_cs) / b.c_core_J_K
+            t_surf = t_surf + dt * battery.surface_heat_W(q_cs, q_bat, hr[P_PUMP], t_surf, t_amb,
+                                                          b.ha_W_K) / b.c_surf_J_K
+            t_air_n = t_air + dt * cabin.air_heat_W(t_air, t_trim, t_env, t_amb, q_cab, hr[P_BLOW], hr[Q_OCC],
+                                                    hr[Q_TR], hr[G_AIR], cab) / cab.c_air_J_K
+            t_trim_n = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, t_env, hr[Q_TR], cab) / cab.c_trim_J_K
+            q_ext = cabin.envelope_exterior_W(t_env, t_amb, hr[T_SKY], hr[V_AIR], cab, p.body)
+            t_env = t_env + dt * cabin.envelope_heat_W(t_air, t_trim, t_env, hr[Q_ABS], q_ext, cab) / cab.c_env_J_K
+            t_core, t_air, t_trim = t_core_n, t_air_n, t_trim_n
+        out[r, 0] = min(max(x[r, 0] + DT_S * battery.soc_rate(charge, b), 0.0), 1.0)
+        out[r, 1], out[r, 2], out[r, 3], out[r, 4], out[r, 6] = t_core, t_surf, t_air, t_trim, t_env
+        out[r, 7] = w
+        out[r, 5] = air.co2_after_euler_steps(x[r, 5], hr[M_FRESH], hr[N_OCC], SUBSTEPS, DT_S, cab, p.air)
+
+
 class PhysicsModel:
     """The plant's balances over one control step of ``substeps`` Euler steps; closures are hooks.
 
@@ -80,10 +169,11 @@ class PhysicsModel:
         """Effective COP of the circuit [1]."""
         raise NotImplementedError
 
-    @staticmethod
-    def limit(q_request_W, q_max_W):
-        """Heat delivered [W] against the approach-temperature limit."""
-        raise NotImplementedError
+    LIMIT = -1  # the approach limit's closure: IDEAL_LIMIT or TANH_LIMIT (see :func:`limited_W`)
+
+    def limit(self, q_request_W, q_max_W):
+        """Heat delivered [W] against the approach-temperature limit (:func:`limited_W` with :attr:`LIMIT`)."""
+        return limited_W(q_request_W, q_max_W, self.LIMIT)
 
     # ------------------------------------------------------------------ one step
     def _hvac(self, u, d):
@@ -116,89 +206,47 @@ class PhysicsModel:
         h["water_gen"] = h["n_occ"] * self.params.air.water_gen_kg_s
         return {k: v.reshape(lead) for k, v in h.items()}
 
-    def _delivered(self, h, t_amb, t_air, t_surf):
-        """Cabin and battery HVAC heat [W] (signed) under the approach-temperature limits."""
-        hp = self.params.heat_pump
-        t_mix = heatpump.mixed_air_K(h["f_fresh"], t_amb, t_air)
-        q_cab_max = heatpump.supply_limit_W(h["m_blow"], t_mix, h["cooling"], hp, self.params.cabin.cp_air_J_kgK)
-        q_bat_max = heatpump.loop_limit_W(h["u_pump"], t_surf, h["cooling"], hp)
-        return h["sign"] * self.limit(h["q_cab"], q_cab_max), h["sign"] * self.limit(h["q_bat"], q_bat_max)
+    def _packed_inputs(self, u, d) -> np.ndarray:
+        """:meth:`_inputs` as one array ``[..., len(H_FIELDS)]`` (the compiled step's layout)."""
+        h = self._inputs(u, d)
+        return np.stack([np.asarray(h[k], dtype=float) for k in H_FIELDS], axis=-1)
 
-    def _dry(self, h, t_amb, t_air, w, q_cab):
-        """The evaporator's latent heat [W] and the supply air's humidity ratio (cooling: the cabin
-        duty ``-q_cab`` split at the coil, :func:`openev.physics.moisture.coil_apparatus_K`)."""
-        hp, cab = self.params.heat_pump, self.params.cabin
-        t_mix = heatpump.mixed_air_K(h["f_fresh"], t_amb, t_air)
-        w_mix = moisture.mixed_humidity(w, h["w_amb"], h["f_fresh"])
-        t_adp = moisture.coil_apparatus_K(np.where(h["cooling"], -q_cab, 0.0), t_mix, w_mix, h["m_blow"], h["p_amb"],
-                                          hp.coil_bypass, cab.cp_air_J_kgK)
-        w_sup = np.where(h["cooling"], moisture.coil_leaving_humidity(w_mix, t_adp, h["p_amb"], hp.coil_bypass), w_mix)
-        m_cond = moisture.condensate_kg_s(h["m_blow"], w_mix, w_sup)
-        return moisture.latent_heat_W(m_cond), m_cond
+    def _delivered(self, h, t_amb, t_air, t_surf):
+        """Cabin and battery HVAC heat [W] (signed) under the approach-temperature limits (:func:`delivered_W`)."""
+        return delivered_W(h["q_cab"], h["q_bat"], h["sign"], h["f_fresh"], h["m_blow"], h["u_pump"], h["cooling"],
+                           t_amb, t_air, t_surf, self.params, self.LIMIT)
 
     def _advance(self, x, h):
-        """One control step from ``x[B, 8]`` with the step's :meth:`_inputs` ``h``.
+        """One control step from ``x[B, 8]`` with the step's packed inputs ``h[B, len(H_FIELDS)]``
+        (:meth:`_packed_inputs`), by the compiled :func:`_advance_rows`.
 
         Returns the next state and the HVAC heats of the first substep (the directions of
         Sci-ML's effective-COP factors).
         """
-        p = self.params
-        b, cab = p.battery, p.cabin
-        t_amb = h["t_amb"]
-        soc0 = x[:, 0]
-        soc, t_core, t_surf, t_air, t_trim = (x[:, j].copy() for j in range(5))
-        t_env, w = x[:, 6].copy(), x[:, 7].copy()
-        dt = self.dt
-        m_a = cabin.dry_air_kg(cab)
-        n_euler = SUBSTEPS // self.substeps  # the plant's 1 s steps per substep
-        charge = np.zeros(len(x))  # the plant's sum of 1 s currents, from the substep currents
-        for m in range(self.substeps):
-            pack = battery.pack_current(soc, t_core, h["p_demand"], b)
-            i = pack["i_A"]
-            q_cab, q_bat = self._delivered(h, t_amb, t_air, t_surf)
-            q_lat, m_cond = self._dry(h, t_amb, t_air, w, q_cab)
-            if m == 0:
-                q_first = (q_cab, q_bat)
-            q_cab = q_cab + q_lat  # the sensible part reaches the air
-            w = moisture.humidity_after_euler_steps(w, h["w_amb"], h["m_fresh"], h["water_gen"] - m_cond, n_euler,
-                                                    DT_S, m_a)
-            charge += self._w_charge[m] * i
-            q_cs = h["g_cs"] * (t_core - t_surf)
-            soc = soc + dt * battery.soc_rate(i, b)
-            t_core_n = t_core + dt * battery.core_heat_W(pack["q_gen_W"], q_cs) / b.c_core_J_K
-            t_surf = t_surf + dt * battery.surface_heat_W(q_cs, q_bat, h["p_pump"], t_surf, t_amb,
-                                                          b.ha_W_K) / b.c_surf_J_K
-            t_air_n = t_air + dt * cabin.air_heat_W(t_air, t_trim, t_env, t_amb, q_cab, h["p_blow"], h["q_occ"],
-                                                    h["q_tr"], h["g_air"], cab) / cab.c_air_J_K
-            t_trim_n = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, t_env, h["q_tr"], cab) / cab.c_trim_J_K
-            q_ext = cabin.envelope_exterior_W(t_env, t_amb, h["t_sky"], h["v_air"], cab, p.body)
-            t_env = t_env + dt * cabin.envelope_heat_W(t_air, t_trim, t_env, h["q_abs"], q_ext, cab) / cab.c_env_J_K
-            t_core, t_air, t_trim = t_core_n, t_air_n, t_trim_n
-        out = np.empty_like(x)
-        out[:, 0] = np.clip(soc0 + DT_S * battery.soc_rate(charge, b), 0.0, 1.0)
-        out[:, 1], out[:, 2], out[:, 3], out[:, 4], out[:, 6] = t_core, t_surf, t_air, t_trim, t_env
-        out[:, 7] = w
-        out[:, 5] = air.co2_after_euler_steps(x[:, 5], h["m_fresh"], h["n_occ"], SUBSTEPS, DT_S, cab, p.air)
-        return out, q_first
+        x = np.ascontiguousarray(x, dtype=float)
+        out, q_first = np.empty_like(x), np.empty((2, len(x)))
+        _advance_rows(x, np.ascontiguousarray(h), compiled_params(self.params), self.LIMIT, self.substeps, self.dt,
+                      self._w_charge, out, q_first)
+        return out, (q_first[0], q_first[1])
 
     # ------------------------------------------------------------------ PredictionModel
     def predict(self, x, u, d) -> np.ndarray:
         """State one control step ahead, ``[B, 7]``."""
         x, u, d = broadcast(x, u, d)
-        return self._advance(x, self._inputs(u, d))[0]
+        return self._advance(x, self._packed_inputs(u, d))[0]
 
     def predict_with_hvac(self, x, u, d):
         """:meth:`predict` and the first substep's HVAC heats ``(q_cab_W, q_batt_W)``."""
-        return self._advance(x, self._inputs(u, d))
+        return self._advance(x, self._packed_inputs(u, d))
 
     def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
         """:func:`openev.models.rollout` with the state-independent terms computed once for the horizon."""
         x = np.atleast_2d(np.asarray(x0, dtype=float))
-        pre = self._inputs(np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1))  # [H, B]
+        pre = self._packed_inputs(np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1))  # [H, B, F]
         xs = np.empty((len(x), u_seq.shape[1] + 1, N_X))
         xs[:, 0] = x
         for k in range(u_seq.shape[1]):
-            x = self._advance(x, {n: v[k] for n, v in pre.items()})[0]
+            x = self._advance(x, pre[k])[0]
             if bias is not None:
                 x += bias
             xs[:, k + 1] = x
@@ -236,9 +284,7 @@ class Nominal(PhysicsModel):
         dt_amb = t_amb_K - self.params.heat_pump.t_cop_ref_K
         return np.where(cooling, np.maximum(a_c + b_c * dt_amb, COP_FLOOR), np.maximum(a_h + b_h * dt_amb, 1.0))
 
-    @staticmethod
-    def limit(q_request_W, q_max_W):
-        return heatpump.ideal_limit(q_request_W, q_max_W)
+    LIMIT = IDEAL_LIMIT
 
 
 class Oracle(PhysicsModel):
@@ -252,6 +298,4 @@ class Oracle(PhysicsModel):
     def cop(self, t_amb_K, cooling):
         return heatpump.cop(t_amb_K, self.params.heat_pump)
 
-    @staticmethod
-    def limit(q_request_W, q_max_W):
-        return heatpump.saturate(q_request_W, q_max_W)
+    LIMIT = TANH_LIMIT

@@ -24,15 +24,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import AirQualityParams, CabinParams
+from .kernel import asfloat, kernel
 
 PPM = 1e6  # ppm per unit volume fraction
 
 
+@kernel
 def co2_generation_ppm_m3_s(n_occ, p: AirQualityParams):
     """CO2 released by the occupants [ppm m^3/s] (volume flow of CO2 in ppm of a cubic metre)."""
     return n_occ * p.co2_gen_m3_s * PPM
 
 
+@kernel
 def co2_rate_ppm_s(co2_ppm, m_fresh_kg_s, gen_ppm_m3_s, cab: CabinParams, p: AirQualityParams):
     r"""Rate of change of the cabin CO2 [ppm/s].
 
@@ -56,6 +59,7 @@ def co2_rate_ppm_s(co2_ppm, m_fresh_kg_s, gen_ppm_m3_s, cab: CabinParams, p: Air
     return (gen_ppm_m3_s - m_fresh_kg_s / cab.rho_air_kg_m3 * (co2_ppm - p.co2_amb_ppm)) / cab.volume_m3
 
 
+@kernel
 def co2_after_euler_steps(co2_ppm, m_fresh_kg_s, n_occ, n_steps: int, dt_s: float, cab: CabinParams,
                           p: AirQualityParams):
     r"""CO2 [ppm] after ``n_steps`` explicit-Euler steps of :func:`co2_rate_ppm_s` under held inputs.
@@ -71,11 +75,13 @@ def co2_after_euler_steps(co2_ppm, m_fresh_kg_s, n_occ, n_steps: int, dt_s: floa
     return p.co2_amb_ppm + e_inf + a ** n_steps * (co2_ppm - p.co2_amb_ppm - e_inf)
 
 
+@kernel
 def rebreathed_fraction(co2_ppm, p: AirQualityParams):
     r"""Rudnick–Milton rebreathed fraction :math:`f = (C - C_{amb})/C_a` [1] (rudnick2003), zero below ambient."""
-    return np.maximum(np.asarray(co2_ppm, float) - p.co2_amb_ppm, 0.0) / p.co2_exhaled_ppm
+    return np.maximum(asfloat(co2_ppm) - p.co2_amb_ppm, 0.0) / p.co2_exhaled_ppm
 
 
+@kernel
 def infection_probability(f_dt_integral_s, n_occ, p: AirQualityParams):
     r"""Wells–Riley probability [1] (Rudnick–Milton form) for one susceptible occupant.
 
@@ -94,5 +100,5 @@ def infection_probability(f_dt_integral_s, n_occ, p: AirQualityParams):
     with ``I`` infectors emitting ``q`` quanta/s among ``n`` occupants (riley1978,
     rudnick2003).  A relative ranking of ventilation strategies, not an absolute risk.
     """
-    n = np.maximum(np.asarray(n_occ, float), 1.0)
-    return 1.0 - np.exp(-p.n_infectors * p.quanta_per_s * np.asarray(f_dt_integral_s, float) / n)
+    n = np.maximum(asfloat(n_occ), 1.0)
+    return 1.0 - np.exp(-p.n_infectors * p.quanta_per_s * asfloat(f_dt_integral_s) / n)

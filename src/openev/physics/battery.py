@@ -33,12 +33,19 @@ steinstraeter2020data: the BMW i3 logs (R0 and its activation energy, the charge
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
 from ..params import BatteryParams
 from ..units import R_GAS_J_MOL_K, S_PER_H
+from .kernel import asfloat, clip, kernel
+
+PackState = namedtuple("PackState", ["v_oc_V", "r0_ohm", "p_load_W", "i_A", "q_gen_W"])
+PackState.__doc__ = "The pack's response to a power demand (:func:`pack_current`)."
 
 
+@kernel
 def ocv(soc, p: BatteryParams):
     """Pack open-circuit voltage [V]: the linear cell OCV fitted to the BMW i3 logs, times ``n_series``.
 
@@ -53,9 +60,10 @@ def ocv(soc, p: BatteryParams):
     numpy.ndarray
         :math:`V_{oc} = n_s (V_0 + k\\,\\mathrm{SOC})` [V].
     """
-    return p.n_series * (p.ocv_0_V + p.ocv_slope_V * np.asarray(soc, dtype=float))
+    return p.n_series * (p.ocv_0_V + p.ocv_slope_V * asfloat(soc))
 
 
+@kernel
 def r0(t_K, p: BatteryParams):
     r"""Pack ohmic resistance [ohm] with Arrhenius temperature dependence.
 
@@ -69,9 +77,10 @@ def r0(t_K, p: BatteryParams):
     -----
     .. math:: R_0(T) = R_{0,ref}\exp\left[\frac{E_R}{R}\left(\frac1T - \frac1{T_{ref}}\right)\right]
     """
-    return p.r0_ref_ohm * np.exp(p.r0_ea_J_mol / R_GAS_J_MOL_K * (1.0 / np.asarray(t_K, float) - 1.0 / p.t_ref_K))
+    return p.r0_ref_ohm * np.exp(p.r0_ea_J_mol / R_GAS_J_MOL_K * (1.0 / asfloat(t_K) - 1.0 / p.t_ref_K))
 
 
+@kernel
 def current_limit(v_oc, r, p: BatteryParams):
     r"""Largest discharge current [A] the BMS allows: :math:`\min(I_{max},\ \phi V_{oc} / R_0)`.
 
@@ -93,6 +102,7 @@ def current_limit(v_oc, r, p: BatteryParams):
     return np.minimum(p.i_max_A, p.bms_loss_frac_max * v_oc / r)
 
 
+@kernel
 def current(p_load_W, v_oc, r):
     r"""Pack current [A] (positive on discharge) delivering ``p_load_W`` at the terminals.
 
@@ -119,6 +129,7 @@ def current(p_load_W, v_oc, r):
     return 2.0 * p_load_W / (v_oc + np.sqrt(np.maximum(disc, 0.0)))
 
 
+@kernel
 def deliverable_power(v_oc, r, p: BatteryParams):
     """Largest terminal power [W]: the power at :func:`current_limit`.
 
@@ -134,6 +145,7 @@ def deliverable_power(v_oc, r, p: BatteryParams):
     return v_oc * i - r * i * i
 
 
+@kernel
 def charge_current_limit(t_K, soc, p: BatteryParams):
     r"""Largest charge (regeneration) current [A, positive magnitude] the BMS accepts.
 
@@ -157,11 +169,12 @@ def charge_current_limit(t_K, soc, p: BatteryParams):
     BMS allowed in 70 real trips (:func:`openev.validation.bmw.charge_envelope`); the SOC taper
     stands for the constant-voltage end of charge.
     """
-    f_t = np.clip((np.asarray(t_K, dtype=float) - p.t_chg_zero_K) / (p.t_chg_full_K - p.t_chg_zero_K), 0.0, 1.0)
-    f_soc = np.clip((1.0 - np.asarray(soc, dtype=float)) / (1.0 - p.soc_chg_taper), 0.0, 1.0)
+    f_t = clip((asfloat(t_K) - p.t_chg_zero_K) / (p.t_chg_full_K - p.t_chg_zero_K), 0.0, 1.0)
+    f_soc = clip((1.0 - asfloat(soc)) / (1.0 - p.soc_chg_taper), 0.0, 1.0)
     return p.i_chg_max_A * f_t * f_soc
 
 
+@kernel
 def charge_power_limit_W(v_oc, r, i_chg_max_A):
     r"""Largest terminal power [W, positive magnitude] the pack absorbs at the charge-current limit.
 
@@ -171,6 +184,7 @@ def charge_power_limit_W(v_oc, r, i_chg_max_A):
     return v_oc * i_chg_max_A + r * i_chg_max_A * i_chg_max_A
 
 
+@kernel
 def pack_current(soc, t_core_K, p_demand_W, p: BatteryParams):
     """The pack's response to a terminal power demand.
 
@@ -186,8 +200,8 @@ def pack_current(soc, t_core_K, p_demand_W, p: BatteryParams):
 
     Returns
     -------
-    dict
-        ``v_oc_V``, ``r0_ohm``, ``p_load_W`` (the demand clipped to
+    PackState
+        A named tuple: ``v_oc_V``, ``r0_ohm``, ``p_load_W`` (the demand clipped to
         ``[-charge_power_limit_W, deliverable_power]``: demand above the discharge limit goes unmet,
         regeneration beyond the charge limit goes to the friction brakes), ``i_A``
         (:func:`current`) and ``q_gen_W`` (Joule heat :math:`I^2 R_0`).
@@ -195,11 +209,12 @@ def pack_current(soc, t_core_K, p_demand_W, p: BatteryParams):
     v_oc = ocv(soc, p)
     r = r0(t_core_K, p)
     p_chg = charge_power_limit_W(v_oc, r, charge_current_limit(t_core_K, soc, p))
-    p_load = np.clip(p_demand_W, -p_chg, deliverable_power(v_oc, r, p))
+    p_load = clip(p_demand_W, -p_chg, deliverable_power(v_oc, r, p))
     i = current(p_load, v_oc, r)
-    return {"v_oc_V": v_oc, "r0_ohm": r, "p_load_W": p_load, "i_A": i, "q_gen_W": i * i * r}
+    return PackState(v_oc, r, p_load, i, i * i * r)
 
 
+@kernel
 def soc_rate(i_A, p: BatteryParams):
     r"""Charge balance :math:`\dot{\mathrm{SOC}} = -I / (3600\,C_{Ah})` [1/s].
 
@@ -212,6 +227,7 @@ def soc_rate(i_A, p: BatteryParams):
     return -i_A / (S_PER_H * p.capacity_Ah)
 
 
+@kernel
 def core_surface_conductance(u_pump, p: BatteryParams):
     """Core-to-surface conductance [W/K], rising with coolant flow over the plates.
 
@@ -221,9 +237,10 @@ def core_surface_conductance(u_pump, p: BatteryParams):
         Coolant pump command [1].
     p : BatteryParams
     """
-    return p.g_cs_W_K + p.g_cs_pump_W_K * np.asarray(u_pump, dtype=float)
+    return p.g_cs_W_K + p.g_cs_pump_W_K * asfloat(u_pump)
 
 
+@kernel
 def core_heat_W(q_gen_W, q_cs_W):
     r"""Net heat into the core node [W]: :math:`C_c \dot T_{core} = Q_{gen} - Q_{cs}`.
 
@@ -237,6 +254,7 @@ def core_heat_W(q_gen_W, q_cs_W):
     return q_gen_W - q_cs_W
 
 
+@kernel
 def surface_heat_W(q_cs_W, q_hvac_W, p_pump_W, t_surf_K, t_amb_K, ha_W_K):
     r"""Net heat into the surface node [W].
 
@@ -258,11 +276,13 @@ def surface_heat_W(q_cs_W, q_hvac_W, p_pump_W, t_surf_K, t_amb_K, ha_W_K):
     return q_cs_W + q_hvac_W + p_pump_W - ha_W_K * (t_surf_K - t_amb_K)
 
 
+@kernel
 def mean_temperature(t_core_K, t_surf_K, p: BatteryParams):
     r"""Capacity-weighted pack temperature [K]: :math:`(C_c T_{core} + C_s T_{surf}) / (C_c + C_s)`."""
     return (p.c_core_J_K * t_core_K + p.c_surf_J_K * t_surf_K) / p.c_total_J_K
 
 
+@kernel
 def aging_severity(t_K, c_rate, p: BatteryParams):
     r"""Relative aging severity (1 at the reference temperature and zero current).
 
@@ -285,8 +305,8 @@ def aging_severity(t_K, c_rate, p: BatteryParams):
 
     A comparative SOH-stress proxy, not an absolute capacity-fade prediction.
     """
-    t = np.asarray(t_K, dtype=float)
-    c = np.asarray(c_rate, dtype=float)
+    t = asfloat(t_K)
+    c = asfloat(c_rate)
     x = 1.0 / p.t_ref_K - 1.0 / t
     sei = np.exp(p.aging_ea_J_mol / R_GAS_J_MOL_K * x) * (1.0 + p.aging_c_rate_coeff * np.abs(c))
     plating = p.plating_coeff * np.maximum(-c, 0.0) * np.exp(p.plating_ea_J_mol / R_GAS_J_MOL_K * x)

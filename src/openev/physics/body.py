@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from numba.core import types
+from numba.extending import overload
 
 from ..params import BodyParams
 from . import exterior
@@ -134,6 +136,20 @@ def exterior_areas(p: BodyParams, names: tuple[str, ...] | None = None) -> dict[
         a_ext += s.area_m2
         a_sky += s.area_m2 * f_sky * np.sqrt(f_sky)
     return {"a_ext_m2": float(a_ext), "a_sky_m2": float(a_sky), "a_gnd_m2": float(a_ext - a_sky)}
+
+
+def envelope_areas(p: BodyParams) -> tuple[float, float, float]:
+    """``(a_ext, a_sky, a_gnd)`` of the whole envelope [m2] (:func:`exterior_areas`); in compiled code
+    they are fields of the parameter record (:func:`openev.physics.kernel.compiled_params`)."""
+    a = exterior_areas(p)
+    return a["a_ext_m2"], a["a_sky_m2"], a["a_gnd_m2"]
+
+
+@overload(envelope_areas)
+def _envelope_areas(p):
+    if isinstance(p, types.Record):
+        return lambda p: (p.a_ext_m2, p.a_sky_m2, p.a_gnd_m2)
+    return None
 
 
 def solar_gains_W(sun_zenith_deg, sun_azimuth_deg, dni_W_m2, ghi_W_m2, dhi_W_m2, p: BodyParams,

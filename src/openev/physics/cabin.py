@@ -30,38 +30,46 @@ import numpy as np
 
 from ..params import BodyParams, CabinParams
 from . import body, exterior
+from .kernel import asfloat, kernel
 
 
+@kernel
 def occupant_heat_W(n_occ, p: CabinParams):
     """Sensible heat of the occupants [W]."""
     return n_occ * p.q_occ_W
 
 
+@kernel
 def outside_air_kg_s(f_fresh, m_blow_kg_s, p: CabinParams):
     """Outside air entering the cabin [kg/s]: the blower's fresh fraction plus infiltration."""
     return f_fresh * m_blow_kg_s + p.m_inf_kg_s
 
 
+@kernel
 def dry_air_kg(p: CabinParams):
     """Dry air in the cabin [kg] (the water balance's capacity): volume times density."""
     return p.volume_m3 * p.rho_air_kg_m3
 
 
+@kernel
 def glass_film_W_m2K(u_blow, p: CabinParams):
     """Inside film coefficient of the windshield [W/(m2 K)]: still air plus the defrost vents' share of the blower."""
-    return p.h_glass_in_W_m2K + p.h_glass_defrost_W_m2K * np.asarray(u_blow, dtype=float)
+    return p.h_glass_in_W_m2K + p.h_glass_defrost_W_m2K * asfloat(u_blow)
 
 
+@kernel
 def air_to_ambient_W_K(m_fresh_kg_s, p: CabinParams):
     """Conductance of the air node to ambient [W/K]: the outside-air flow's heat capacity rate."""
     return m_fresh_kg_s * p.cp_air_J_kgK
 
 
+@kernel
 def body_absorbed_W(q_body_W, bp: BodyParams):
     """Solar power the opaque body absorbs [W]: its absorptance times the irradiance on it."""
     return bp.alpha_body * q_body_W
 
 
+@kernel
 def air_heat_W(t_air_K, t_trim_K, t_env_K, t_amb_K, q_hvac_W, p_blow_W, q_occ_W, q_tr_W, g_amb_W_K, p: CabinParams):
     r"""Net heat into the air node [W].
 
@@ -72,11 +80,13 @@ def air_heat_W(t_air_K, t_trim_K, t_env_K, t_amb_K, q_hvac_W, p_blow_W, q_occ_W,
             + p.h_at_W_K * (t_trim_K - t_air_K) + p.h_ae_W_K * (t_env_K - t_air_K))
 
 
+@kernel
 def trim_heat_W(t_air_K, t_trim_K, t_env_K, q_tr_W, p: CabinParams):
     r"""Net heat into the interior node [W]: :math:`\beta Q_{tr} + h_{at}(T_{air}-T_{trim}) + h_{ie}(T_{env}-T_{trim})`."""
     return p.beta_trim * q_tr_W + p.h_at_W_K * (t_air_K - t_trim_K) + p.h_ie_W_K * (t_env_K - t_trim_K)
 
 
+@kernel
 def exterior_heat_W(t_K, t_amb_K, t_sky_K, v_air_m_s, a_ext_m2, a_sky_m2, a_gnd_m2, h_forced, bp: BodyParams):
     r"""Heat the outside gives a surface of outside area ``a_ext_m2`` at ``t_K`` [W]: convection and grey long-wave.
 
@@ -94,14 +104,15 @@ def exterior_heat_W(t_K, t_amb_K, t_sky_K, v_air_m_s, a_ext_m2, a_sky_m2, a_gnd_
     return a_ext_m2 * h * (t_amb_K - t_K) + lw
 
 
+@kernel
 def envelope_exterior_W(t_env_K, t_amb_K, t_sky_K, v_air_m_s, p: CabinParams, bp: BodyParams):
     """Heat the outside gives the envelope node [W]: :func:`exterior_heat_W` over the whole body's
     outside areas at the plant's forced-convection coefficient."""
-    a = body.exterior_areas(bp)
-    return exterior_heat_W(t_env_K, t_amb_K, t_sky_K, v_air_m_s, a["a_ext_m2"], a["a_sky_m2"], a["a_gnd_m2"],
-                           p.h_forced_W_m2K_per_m_s, bp)
+    a_ext, a_sky, a_gnd = body.envelope_areas(bp)
+    return exterior_heat_W(t_env_K, t_amb_K, t_sky_K, v_air_m_s, a_ext, a_sky, a_gnd, p.h_forced_W_m2K_per_m_s, bp)
 
 
+@kernel
 def envelope_heat_W(t_air_K, t_trim_K, t_env_K, q_abs_W, q_ext_W, p: CabinParams):
     r"""Net heat into the envelope node [W]:
     :math:`\alpha Q_{body} + h_{ae}(T_{air}-T_{env}) + h_{ie}(T_{trim}-T_{env}) + Q_{ext}`

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..params import ComfortParams
 from ..units import ZERO_C_K
+from . import kernel  # noqa: F401  (the compiled-code cache)
 
 PMV_SCALE = 3.0  # the seven-point thermal sensation scale ends at +-3
 

@@ -30,13 +30,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..units import SIGMA_W_M2K4  # Stefan-Boltzmann (CODATA 2018)
+from .kernel import asfloat, kernel
 
 DIFFUSE_AOI_DEG = 59.0  # equivalent incidence angle of isotropic diffuse light (brandemuehl1980)
 
 
+@kernel
 def sky_temperature_K(ir_horizontal_W_m2):
     """Effective sky temperature [K] from the horizontal infrared radiation of the weather file (eplus_eng)."""
-    return (np.asarray(ir_horizontal_W_m2, dtype=float) / SIGMA_W_M2K4) ** 0.25
+    return (asfloat(ir_horizontal_W_m2) / SIGMA_W_M2K4) ** 0.25
 
 
 def sky_view(tilt_deg):
@@ -44,24 +46,26 @@ def sky_view(tilt_deg):
     return 0.5 * (1.0 + np.cos(np.radians(tilt_deg)))
 
 
+@kernel
 def longwave_W_m2(t_surf_K, t_sky_K, t_ground_K, emissivity, f_sky):
     r"""Net long-wave flux into an outside surface [W/m2] (grey, the ground at ``t_ground_K``).
 
     .. math:: \varepsilon\sigma\,[F_{sky}(T_{sky}^4-T^4)+(1-F_{sky})(T_{gnd}^4-T^4)]
     """
-    t4 = np.asarray(t_surf_K, dtype=float) ** 4
-    sky = f_sky * (np.asarray(t_sky_K) ** 4 - t4)
-    ground = (1.0 - f_sky) * (np.asarray(t_ground_K) ** 4 - t4)
+    t4 = asfloat(t_surf_K) ** 4
+    sky = f_sky * (asfloat(t_sky_K) ** 4 - t4)
+    ground = (1.0 - f_sky) * (asfloat(t_ground_K) ** 4 - t4)
     return emissivity * SIGMA_W_M2K4 * (sky + ground)
 
 
+@kernel
 def convection_W_m2K(t_surf_K, t_air_K, v_air_m_s, h_natural, h_forced):
     r"""Outside convection coefficient [W/m2K]: :math:`h_n|T_s-T_{amb}|^{1/3}+h_v V` (mowitt's form, summed).
 
     ``v_air_m_s`` is the air speed over the body: the local wind, plus the vehicle's speed when it moves.
     """
-    dt = np.abs(np.asarray(t_surf_K, dtype=float) - np.asarray(t_air_K, dtype=float))
-    return h_natural * np.cbrt(dt) + h_forced * np.asarray(v_air_m_s, dtype=float)
+    dt = np.abs(asfloat(t_surf_K) - asfloat(t_air_K))
+    return h_natural * np.cbrt(dt) + h_forced * asfloat(v_air_m_s)
 
 
 def glazing_transmittance(aoi_deg, tau_normal, n: float = 1.526, k_per_m: float = 4.0, thickness_m: float = 0.004):

@@ -22,8 +22,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import HeatPumpParams
+from .kernel import asfloat, kernel, where
 
 
+@kernel
 def is_cooling(t_amb_K, p: HeatPumpParams):
     """True where the circuit runs in cooling mode (ambient at or above ``t_mode_switch_K``).
 
@@ -33,9 +35,10 @@ def is_cooling(t_amb_K, p: HeatPumpParams):
         Ambient temperature [K].
     p : HeatPumpParams
     """
-    return np.asarray(t_amb_K) >= p.t_mode_switch_K
+    return asfloat(t_amb_K) >= p.t_mode_switch_K
 
 
+@kernel
 def cop_cooling(t_amb_K, p: HeatPumpParams):
     """Cooling COP [1]: falls linearly with ambient, floored at ``cop_cool_min``.
 
@@ -45,10 +48,11 @@ def cop_cooling(t_amb_K, p: HeatPumpParams):
         Ambient temperature [K].
     p : HeatPumpParams
     """
-    return np.maximum(p.cop_cool_ref - p.cop_cool_slope_per_K * (np.asarray(t_amb_K, float) - p.t_cop_ref_K),
+    return np.maximum(p.cop_cool_ref - p.cop_cool_slope_per_K * (asfloat(t_amb_K) - p.t_cop_ref_K),
                       p.cop_cool_min)
 
 
+@kernel
 def cop_heating(t_amb_K, p: HeatPumpParams):
     r"""Heating COP [1]: a logistic roll-off from ``cop_heat_ref`` down to the resistive floor 1.
 
@@ -62,10 +66,11 @@ def cop_heating(t_amb_K, p: HeatPumpParams):
     -----
     .. math:: \mathrm{COP}_h = 1 + \frac{\mathrm{COP}_{h,ref} - 1}{1 + \exp[-(T_{amb} - T_{1/2})/w]}
     """
-    z = (np.asarray(t_amb_K, float) - p.cop_heat_t_half_K) / p.cop_heat_width_K
+    z = (asfloat(t_amb_K) - p.cop_heat_t_half_K) / p.cop_heat_width_K
     return 1.0 + (p.cop_heat_ref - 1.0) / (1.0 + np.exp(-z))
 
 
+@kernel
 def cop(t_amb_K, p: HeatPumpParams):
     """COP [1] of the mode the circuit runs in at this ambient.
 
@@ -75,9 +80,10 @@ def cop(t_amb_K, p: HeatPumpParams):
         Ambient temperature [K].
     p : HeatPumpParams
     """
-    return np.where(is_cooling(t_amb_K, p), cop_cooling(t_amb_K, p), cop_heating(t_amb_K, p))
+    return where(is_cooling(t_amb_K, p), cop_cooling(t_amb_K, p), cop_heating(t_amb_K, p))
 
 
+@kernel
 def electrical_power_W(u_comp, u_blow, u_pump, cooling, p: HeatPumpParams):
     """Electrical powers [W] of the compressor (+ PTC in heating), the blower and the pump.
 
@@ -96,10 +102,11 @@ def electrical_power_W(u_comp, u_blow, u_pump, cooling, p: HeatPumpParams):
         command, blower and pump with its cube (fan and pump affinity laws).  The HVAC
         power is their sum, in that order.
     """
-    p_comp = u_comp * np.where(cooling, p.p_comp_max_W, p.p_heat_max_W)
+    p_comp = u_comp * where(cooling, p.p_comp_max_W, p.p_heat_max_W)
     return p_comp, p.p_blow_max_W * u_blow ** 3, p.p_pump_max_W * u_pump ** 3
 
 
+@kernel
 def split_request_W(q_avail_W, s_batt, p: HeatPumpParams):
     """The capacity split: heat requested for the cabin and for the battery loop [W] (magnitudes).
 
@@ -115,16 +122,19 @@ def split_request_W(q_avail_W, s_batt, p: HeatPumpParams):
     return (1.0 - s_batt) * q_avail_W * p.eta_cab, s_batt * q_avail_W * p.eta_batt
 
 
+@kernel
 def blower_flow_kg_s(u_blow, p: HeatPumpParams):
     """Blower air mass flow [kg/s], linear in the command."""
     return u_blow * p.m_blow_max_kg_s
 
 
+@kernel
 def mixed_air_K(f_fresh, t_amb_K, t_air_K):
     """Temperature [K] of the air entering the evaporator/condenser: outside and recirculated air mixed."""
     return f_fresh * t_amb_K + (1.0 - f_fresh) * t_air_K
 
 
+@kernel
 def supply_limit_W(m_blow_kg_s, t_mix_K, cooling, p: HeatPumpParams, cp_air_J_kgK):
     """Largest heat [W] the air side can move: the blower flow brought to the approach limit.
 
@@ -140,9 +150,10 @@ def supply_limit_W(m_blow_kg_s, t_mix_K, cooling, p: HeatPumpParams, cp_air_J_kg
     cp_air_J_kgK : float
         Specific heat of air [J/(kg K)].
     """
-    return m_blow_kg_s * cp_air_J_kgK * np.where(cooling, t_mix_K - p.t_evap_min_K, p.t_cond_max_K - t_mix_K)
+    return m_blow_kg_s * cp_air_J_kgK * where(cooling, t_mix_K - p.t_evap_min_K, p.t_cond_max_K - t_mix_K)
 
 
+@kernel
 def loop_limit_W(u_pump, t_surf_K, cooling, p: HeatPumpParams):
     """Largest heat [W] the coolant loop can move: loop conductance times the plate-to-coolant-limit difference.
 
@@ -156,9 +167,10 @@ def loop_limit_W(u_pump, t_surf_K, cooling, p: HeatPumpParams):
     p : HeatPumpParams
         ``t_chiller_min_K`` (coldest coolant), ``t_coolant_max_K`` (hottest coolant).
     """
-    return u_pump * p.g_loop_max_W_K * np.where(cooling, t_surf_K - p.t_chiller_min_K, p.t_coolant_max_K - t_surf_K)
+    return u_pump * p.g_loop_max_W_K * where(cooling, t_surf_K - p.t_chiller_min_K, p.t_coolant_max_K - t_surf_K)
 
 
+@kernel
 def saturate(q_request_W, q_max_W):
     r"""Smooth approach-temperature saturation: :math:`Q = Q_{max}\tanh(Q_{req}/Q_{max})`.
 
@@ -166,15 +178,17 @@ def saturate(q_request_W, q_max_W):
     when ``q_max_W`` is 0.  The ratio to the request is the paper's :math:`\sigma`.
     """
     q_max = np.maximum(q_max_W, 0.0)
-    safe = np.where(q_max > 0.0, q_max, 1.0)
-    return np.where(q_max > 0.0, safe * np.tanh(np.maximum(q_request_W, 0.0) / safe), 0.0)
+    safe = where(q_max > 0.0, q_max, 1.0)
+    return where(q_max > 0.0, safe * np.tanh(np.maximum(q_request_W, 0.0) / safe), 0.0)
 
 
+@kernel
 def ideal_limit(q_request_W, q_max_W):
     """The ideal approach limit a designer starts from (the nominal model's closure): the request, up to the limit."""
     return np.minimum(q_request_W, np.maximum(q_max_W, 0.0))
 
 
+@kernel
 def heat_sign(cooling):
     """+1 where the circuit heats, -1 where it cools: the sign of the heat it delivers to cabin and pack."""
-    return np.where(cooling, -1.0, 1.0)
+    return where(cooling, -1.0, 1.0)

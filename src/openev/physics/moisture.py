@@ -29,14 +29,15 @@ latent heat gains, table 1).
 from __future__ import annotations
 
 import numba
-import numpy as np
 
 from . import psychro
+from .kernel import asfloat, kernel, where
 
 
+@kernel
 def mixed_humidity(w_cab, w_amb, f_fresh):
     """Humidity ratio of the air entering the coil: the outside share ``f_fresh`` mixed with return air."""
-    return f_fresh * np.asarray(w_amb, dtype=float) + (1.0 - f_fresh) * np.asarray(w_cab, dtype=float)
+    return f_fresh * asfloat(w_amb) + (1.0 - f_fresh) * asfloat(w_cab)
 
 
 COIL_NEWTON = 6  # Newton steps of coil_apparatus_K (its duty residual is below 1e-8 W after 6 over the plant's range)
@@ -59,6 +60,7 @@ def _coil_apparatus(q, t_mix, w_mix, m_blow, p, bypass, cp, iterations):
     return t
 
 
+@kernel
 def coil_apparatus_K(q_coil_W, t_mix_K, w_mix, m_blow_kg_s, p_Pa, bypass, cp_air_J_kgK, iterations: int = COIL_NEWTON):
     r"""The coil's apparatus dew point [K]: the surface temperature at which it removes ``q_coil_W``
     (sensible and latent, >= 0) from ``m_blow_kg_s`` of air entering at ``(t_mix_K, w_mix)``.
@@ -78,32 +80,37 @@ def coil_apparatus_K(q_coil_W, t_mix_K, w_mix, m_blow_kg_s, p_Pa, bypass, cp_air
     return _coil_apparatus(q_coil_W, t_mix_K, w_mix, m_blow_kg_s, p_Pa, bypass, cp_air_J_kgK, iterations)
 
 
+@kernel
 def coil_leaving_humidity(w_in, t_coil_K, p_Pa, bypass):
     """Humidity ratio leaving a coil whose surface is at ``t_coil_K`` (bypass-factor model).
 
     Air wetter than saturation at the coil surface is dried towards it; drier air passes unchanged
     (a dry coil only cools)."""
-    w_in = np.asarray(w_in, dtype=float)
+    w_in = asfloat(w_in)
     w_s = psychro.humidity_ratio(psychro.saturation_pressure_Pa(t_coil_K), p_Pa)
-    return np.where(w_in > w_s, bypass * w_in + (1.0 - bypass) * w_s, w_in)
+    return where(w_in > w_s, bypass * w_in + (1.0 - bypass) * w_s, w_in)
 
 
+@kernel
 def condensate_kg_s(m_blow_kg_s, w_mix, w_sup):
     """Water the coil condenses [kg/s]."""
-    return np.asarray(m_blow_kg_s, dtype=float) * (np.asarray(w_mix, dtype=float) - np.asarray(w_sup, dtype=float))
+    return asfloat(m_blow_kg_s) * (asfloat(w_mix) - asfloat(w_sup))
 
 
+@kernel
 def latent_heat_W(m_cond_kg_s):
     """Heat the coil removes by condensing water [W] (part of the heat pump's cooling duty)."""
-    return np.asarray(m_cond_kg_s, dtype=float) * psychro.H_VAPORISATION_J_KG
+    return asfloat(m_cond_kg_s) * psychro.H_VAPORISATION_J_KG
 
 
+@kernel
 def moisture_rate_kg_s(w_cab, w_amb, w_sup, m_blow_kg_s, m_inf_kg_s, g_occ_kg_s):
     """Net water into the cabin air [kg/s]: the occupants, the supply air replacing cabin air, infiltration."""
-    w_cab = np.asarray(w_cab, dtype=float)
-    return g_occ_kg_s + m_blow_kg_s * (w_sup - w_cab) + m_inf_kg_s * (np.asarray(w_amb, dtype=float) - w_cab)
+    w_cab = asfloat(w_cab)
+    return g_occ_kg_s + m_blow_kg_s * (w_sup - w_cab) + m_inf_kg_s * (asfloat(w_amb) - w_cab)
 
 
+@kernel
 def humidity_after_euler_steps(w, w_amb, m_out_kg_s, source_kg_s, n_steps: int, dt_s: float, m_air_kg):
     r"""Humidity ratio after ``n_steps`` explicit-Euler steps of :func:`moisture_rate_kg_s` under held
     flows: ``m_a w' = S + m_out (w_amb - w)`` with ``S`` the occupants' water less the condensate.
@@ -112,24 +119,26 @@ def humidity_after_euler_steps(w, w_amb, m_out_kg_s, source_kg_s, n_steps: int, 
     :math:`a = 1 - \Delta t\, m_{out}/m_a` and :math:`w_\infty = w_{amb} + S/m_{out}` (exact to
     round-off; with no outside air ``w_n = w_0 + n \Delta t S / m_a``).
     """
-    m_out = np.asarray(m_out_kg_s, dtype=float)
-    w, w_amb, src = (np.asarray(v, dtype=float) for v in (w, w_amb, source_kg_s))
+    m_out = asfloat(m_out_kg_s)
+    w, w_amb, src = asfloat(w), asfloat(w_amb), asfloat(source_kg_s)
     flow = m_out > 0.0
-    safe = np.where(flow, m_out, 1.0)
+    safe = where(flow, m_out, 1.0)
     w_inf = w_amb + src / safe
     a = 1.0 - dt_s * safe / m_air_kg
-    return np.where(flow, w_inf + a ** n_steps * (w - w_inf), w + n_steps * dt_s * src / m_air_kg)
+    return where(flow, w_inf + a ** n_steps * (w - w_inf), w + n_steps * dt_s * src / m_air_kg)
 
 
+@kernel
 def water_balance_residual_kg_s(w_cab, w_amb, f_fresh, w_sup, m_blow_kg_s, m_inf_kg_s, g_occ_kg_s):
     """In minus out minus stored [kg/s] of the cabin's water, counted at the vehicle's boundary (zero when closed)."""
     w_mix = mixed_humidity(w_cab, w_amb, f_fresh)
     m_out = f_fresh * m_blow_kg_s + m_inf_kg_s  # the exhaust equals the outside air taken in
-    water_in = g_occ_kg_s + m_out * np.asarray(w_amb, dtype=float)
-    water_out = m_out * np.asarray(w_cab, dtype=float) + condensate_kg_s(m_blow_kg_s, w_mix, w_sup)
+    water_in = g_occ_kg_s + m_out * asfloat(w_amb)
+    water_out = m_out * asfloat(w_cab) + condensate_kg_s(m_blow_kg_s, w_mix, w_sup)
     return water_in - water_out - moisture_rate_kg_s(w_cab, w_amb, w_sup, m_blow_kg_s, m_inf_kg_s, g_occ_kg_s)
 
 
+@kernel
 def fog_margin_K(t_glass_in_K, w_cab, p_Pa):
     """Inner glazing temperature above the cabin air's dew point [K]; negative: the glass fogs."""
-    return np.asarray(t_glass_in_K, dtype=float) - psychro.dew_point_K(psychro.vapour_pressure_Pa(w_cab, p_Pa))
+    return asfloat(t_glass_in_K) - psychro.dew_point_K(psychro.vapour_pressure_Pa(w_cab, p_Pa))

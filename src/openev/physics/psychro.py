@@ -28,9 +28,9 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 from ..units import ZERO_C_K
+from .kernel import asfloat, kernel
 
 EPS_WATER_AIR = 0.621945  # ratio of the molar masses of water vapour and dry air (ashrae2021)
 # Hyland-Wexler coefficients (ashrae2021, eqs. 5 and 6), p_ws in Pa, T in K
@@ -114,6 +114,7 @@ def _saturation_w_slope(t_K, p_Pa):
     return saturation_humidity_ratio_scalar(t_K, p_Pa)[1]
 
 
+@kernel
 def saturation_humidity_ratio(t_K, p_Pa):
     """Humidity ratio of saturated air at ``t_K`` [kg/kg] and its slope with temperature [kg/(kg K)]."""
     return _saturation_w(t_K, p_Pa), _saturation_w_slope(t_K, p_Pa)
@@ -125,10 +126,11 @@ def humidity_ratio(p_w_Pa, p_Pa):
     return humidity_ratio_scalar(p_w_Pa, p_Pa)
 
 
+@kernel
 def vapour_pressure_Pa(w, p_Pa):
     """Partial pressure of water vapour [Pa] at humidity ratio ``w`` and total pressure ``p_Pa``."""
-    w = np.asarray(w, dtype=float)
-    return np.asarray(p_Pa, dtype=float) * w / (EPS_WATER_AIR + w)
+    w = asfloat(w)
+    return asfloat(p_Pa) * w / (EPS_WATER_AIR + w)
 
 
 @numba.vectorize(["float64(float64, int64)"], cache=True)
@@ -136,17 +138,20 @@ def _dew_point(p_w_Pa, iterations):
     return dew_point_scalar(p_w_Pa, iterations)
 
 
+@kernel
 def dew_point_K(p_w_Pa, iterations: int = 30):
     """Dew (or frost) point [K] of vapour pressure ``p_w_Pa`` (:func:`dew_point_scalar` on every element)."""
     return _dew_point(p_w_Pa, iterations)
 
 
+@kernel
 def relative_humidity_pct(t_K, w, p_Pa):
     """Relative humidity [%] of air at ``t_K`` with humidity ratio ``w``."""
     return 100.0 * vapour_pressure_Pa(w, p_Pa) / saturation_pressure_Pa(t_K)
 
 
+@kernel
 def enthalpy_J_kg(t_K, w):
     """Specific enthalpy of moist air [J per kg of dry air], zero for dry air at 0 degC."""
-    t = np.asarray(t_K, dtype=float) - ZERO_C_K
-    return CP_DRY_AIR_J_KGK * t + np.asarray(w, dtype=float) * (H_VAPORISATION_J_KG + CP_VAPOUR_J_KGK * t)
+    t = asfloat(t_K) - ZERO_C_K
+    return CP_DRY_AIR_J_KGK * t + asfloat(w) * (H_VAPORISATION_J_KG + CP_VAPOUR_J_KGK * t)

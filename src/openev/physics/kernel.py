@@ -1,0 +1,141 @@
+"""One source per equation, two ways to run it: numpy on arrays, numba on scalars.
+
+The physics functions are written once, in numpy's array style, and marked with :func:`kernel`
+(numba's ``register_jitable``): called from Python they are the plain functions, vectorised by
+numpy over any batch shape; called from compiled code (the plant step of :mod:`openev.plant`,
+the physics priors of :mod:`openev.models.physical`) numba compiles the same source for scalar
+arguments.  The three numpy calls that have no scalar form in numba are written through the
+helpers here, which are numpy's own functions from Python and plain scalar expressions when
+compiled: :func:`where`, :func:`clip` and :func:`asfloat`.
+
+Compiled code is cached on disk (numba's ``cache=True``) under ``$OPENEV_CACHE/numba/<digest>``,
+the digest a sha256 of every source file of the package: numba checks only the timestamp of
+the file that holds a cached function, not of the kernels it calls from other modules, so any
+edit anywhere starts a fresh cache instead of running stale compiled code (``NUMBA_CACHE_DIR``,
+when set, wins).
+
+Parameter dataclasses cannot enter compiled code; :func:`compiled_params` mirrors a
+:class:`~openev.params.PlantParams` as a nested numpy record with the same attribute names (every
+field and property, as floats), so ``p.battery.c_core_J_K`` reads the same in both worlds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+from functools import lru_cache
+from pathlib import Path
+
+import numba
+import numpy as np
+from numba.core import types
+from numba.extending import overload, register_jitable
+
+from .. import paths
+
+
+def _source_digest() -> str:
+    package = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for f in sorted(package.rglob("*.py")):
+        h.update(f.relative_to(package).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+# before any cached kernel is decorated (every module with one imports this module first)
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    numba.config.CACHE_DIR = str(paths.cache() / "numba" / _source_digest())
+
+
+def kernel(fn):
+    """Mark a physics function as callable from compiled code too (numba compiles its source there)."""
+    return register_jitable(fn)
+
+
+def where(condition, a, b):
+    """``numpy.where`` (``a if condition else b`` for scalars in compiled code)."""
+    return np.where(condition, a, b)
+
+
+def clip(x, lo, hi):
+    """``numpy.clip`` (``min(max(x, lo), hi)`` for scalars in compiled code)."""
+    return np.clip(x, lo, hi)
+
+
+def asfloat(x):
+    """``numpy.asarray(x, dtype=float)`` (``float(x)`` for scalars in compiled code)."""
+    return np.asarray(x, dtype=float)
+
+
+def _scalar(*ts) -> bool:
+    return all(isinstance(t, (types.Number, types.Boolean)) for t in ts)
+
+
+@overload(where)
+def _where(condition, a, b):
+    if _scalar(condition, a, b):
+        return lambda condition, a, b: a if condition else b
+    return lambda condition, a, b: np.where(condition, a, b)
+
+
+@overload(clip)
+def _clip(x, lo, hi):
+    if _scalar(x, lo, hi):
+        return lambda x, lo, hi: min(max(x, lo), hi)
+    return lambda x, lo, hi: np.minimum(np.maximum(x, lo), hi)
+
+
+@overload(asfloat)
+def _asfloat(x):
+    if _scalar(x):
+        return lambda x: float(x)
+    return lambda x: np.asarray(x, dtype=np.float64)
+
+
+def _derived(cls) -> dict:
+    """Quantities the compiled code reads from a parameter record besides the class's fields and
+    properties: the envelope's outside areas (:func:`openev.physics.body.envelope_areas`)."""
+    if cls.__name__ == "BodyParams":
+        from . import body
+
+        return {n: (lambda bp, k=k: body.envelope_areas(bp)[k]) for k, n in enumerate(("a_ext_m2", "a_sky_m2", "a_gnd_m2"))}
+    return {}
+
+
+def _attributes(cls) -> tuple[str, ...]:
+    """A parameter class's fields, then its properties and derived quantities, by name."""
+    props = sorted(n for n in dir(cls) if isinstance(getattr(cls, n), property))
+    return tuple(f.name for f in dataclasses.fields(cls)) + tuple(props) + tuple(_derived(cls))
+
+
+@lru_cache(maxsize=None)
+def _record_dtype(cls) -> np.dtype:
+    return np.dtype([(n, np.float64) for n in _attributes(cls)])
+
+
+@lru_cache(maxsize=None)
+def _plant_dtype(cls) -> np.dtype:
+    return np.dtype([(f.name, _record_dtype(f.type if isinstance(f.type, type) else type(f.default_factory())))
+                     for f in dataclasses.fields(cls)])
+
+
+def compiled_params(p) -> np.ndarray:
+    """``PlantParams`` as a numpy record (a length-1 structured array, read-only) whose nested fields
+    carry every field and property of each parameter class as a float, under the same names:
+    compiled code takes ``pv`` and reads ``pv[0].battery.c_core_J_K``.  One dtype per parameter
+    class, so a perturbed parameter set reuses the compiled code.  Built once per parameter set
+    (kept on the frozen instance: hashing it on every plant step would cost more than the step)."""
+    pv = p.__dict__.get("_compiled_record")
+    if pv is not None:
+        return pv
+    pv = np.zeros(1, dtype=_plant_dtype(type(p)))
+    for f in dataclasses.fields(p):
+        sub = getattr(p, f.name)
+        derived = _derived(type(sub))
+        for n in _attributes(type(sub)):
+            pv[0][f.name][n] = float(derived[n](sub) if n in derived else getattr(sub, n))
+    pv.flags.writeable = False
+    object.__setattr__(p, "_compiled_record", pv)
+    return pv
