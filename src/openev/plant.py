@@ -274,35 +274,59 @@ def step(x, u, d, p: PlantParams, dt_s: float = DT_S, check: bool = True, with_f
     return (x_next, dict(zip(FLOW_NAMES, out.T))) if with_flows else x_next
 
 
-def supply_air_K(x, u, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
+@kernel
+def supply_temperature_K(t_mix_K, q_cab_hvac_W, m_blow_kg_s, t_air_K, cp_air_J_kgK):
     """Temperature of the air the blower delivers [K]: the mixed air after the cabin duty's sensible
-    part (the cabin air itself with the blower off)."""
+    part ``q_cab_hvac_W`` (the cabin air itself with the blower off)."""
+    m_cp = m_blow_kg_s * cp_air_J_kgK
+    return where(m_cp > 0.0, t_mix_K + q_cab_hvac_W / where(m_cp > 0.0, m_cp, 1.0), t_air_K)
+
+
+def supply_air_K(x, u, f: dict[str, np.ndarray], d, p: PlantParams) -> np.ndarray:
+    """:func:`supply_temperature_K` of the rows ``x[B, 8]``, ``u[B, 5]``, ``d[B, 10]`` with their :func:`flows` ``f``."""
     t_mix = heatpump.mixed_air_K(u[:, 3], d[:, 1], x[:, 3])
-    m_cp = f["m_blow_kg_s"] * p.cabin.cp_air_J_kgK
-    return np.where(m_cp > 0.0, t_mix + f["q_cab_hvac_W"] / np.where(m_cp > 0.0, m_cp, 1.0), x[:, 3])
+    return supply_temperature_K(t_mix, f["q_cab_hvac_W"], f["m_blow_kg_s"], x[:, 3], p.cabin.cp_air_J_kgK)
+
+
+@kernel
+def fog_margin(x, u, d, p):
+    """The windshield's fog margin [K] of one instant (``x``, ``u``, ``d`` as in :func:`instant`; the
+    windshield's views from the parameter record, so compiled code only): :func:`fog_margin_K`."""
+    cab = p.cabin
+    f = instant(x, u, d, p)
+    t_sup = supply_temperature_K(heatpump.mixed_air_K(u[3], d[1], x[3]), f.q_cab_hvac_W, f.m_blow_kg_s, x[3],
+                                 cab.cp_air_J_kgK)
+    h_in = cabin.glass_film_W_m2K(u[1], cab)
+    t_film = (cab.h_glass_in_W_m2K * x[3] + cab.h_glass_defrost_W_m2K * u[1] * t_sup) / h_in
+    t_glass = cabin.glazing_balance_K(t_film, d[1], d[4], d[7], h_in, p.reference.cab_h_forced_W_m2K_per_m_s,
+                                      p.body.windshield_sky, p.body.windshield_gnd, p.body)
+    return moisture.fog_margin_K(t_glass, x[7], d[9])
+
+
+@numba.njit(cache=True)
+def _fog_rows(x, u, d, pv, out):
+    p = pv[0]
+    for i in range(out.shape[0]):
+        out[i] = fog_margin(x[i], u[i], d[i], p)
 
 
 def fog_margin_K(x, u, d, p: PlantParams) -> np.ndarray:
     """The windshield's inner face above the cabin air's dew point [K] (negative: it fogs).
 
     The glass is held between its inside film and the exterior closures on its own tilt
-    (:func:`openev.physics.cabin.glazing_inner_K`, with MoWiTT's forced convection of the
+    (:func:`openev.physics.cabin.glazing_balance_K`, with MoWiTT's forced convection of the
     reference cabin).  Inside, still cabin air and the defrost vents' jet of supply air
-    (:func:`openev.physics.cabin.glass_film_W_m2K`, :func:`supply_air_K`) act in parallel: the film's
-    temperature is their conductance-weighted mean.  The sun on the glass is left out, so the
-    margin errs on the side of fogging.  ``x[..., 8]``, ``u[..., 5]``, ``d[..., 10]``.
+    (:func:`openev.physics.cabin.glass_film_W_m2K`, :func:`supply_temperature_K`) act in parallel:
+    the film's temperature is their conductance-weighted mean.  The sun on the glass is left out,
+    so the margin errs on the side of fogging.  ``x[..., 8]``, ``u[..., 5]``, ``d[..., 10]``;
+    compiled, row by row (:func:`fog_margin`).
     """
     x, u, d = (np.asarray(a, dtype=float) for a in (x, u, d))
     shape = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], d.shape[:-1])
     x2, u2, d2 = (np.broadcast_to(a, shape + a.shape[-1:]).reshape(-1, a.shape[-1]) for a in (x, u, d))
-    cab = p.cabin
-    f = flows(x2, u2, d2, p)
-    h_jet = cab.h_glass_defrost_W_m2K * u2[:, 1]
-    h_in = cabin.glass_film_W_m2K(u2[:, 1], cab)
-    t_film = (cab.h_glass_in_W_m2K * x2[:, 3] + h_jet * supply_air_K(x2, u2, f, d2, p)) / h_in
-    t_glass = cabin.glazing_inner_K(t_film, d2[:, 1], d2[:, 4], d2[:, 7], h_in, p.reference.cab_h_forced_W_m2K_per_m_s,
-                                    p.body)
-    return moisture.fog_margin_K(t_glass, x2[:, 7], d2[:, 9]).reshape(shape)
+    out = np.empty(len(x2))
+    _fog_rows(x2, u2, d2, compiled_params(p), out)
+    return out.reshape(shape)
 
 
 def relative_humidity_pct(x, d) -> np.ndarray:

@@ -3,7 +3,7 @@ import pytest
 
 from openev import plant
 from openev.params import PlantParams
-from openev.physics import body, exterior
+from openev.physics import body, cabin, exterior, moisture
 
 P = PlantParams()
 X = np.array([0.8, 305.0, 303.0, 318.0, 325.0, 900.0, 330.0, 0.012])
@@ -101,6 +101,26 @@ def test_compiled_step_is_its_source_run_by_numpy():
         x, f = plant.step(x, us[:1], ds[:1], P, with_flows=True, compiled=False)
         np.testing.assert_allclose(block[k], x[0], rtol=1e-13)
         assert rec["q_lat_W"][k] == pytest.approx(f["q_lat_W"][0], rel=1e-12, abs=1e-9)
+
+
+def test_compiled_fog_margin_is_its_numpy_composition():
+    """The compiled fog margin equals the same film, glazing and dew-point functions run by numpy."""
+    rng = np.random.default_rng(5)
+    xw = np.array([0.8, 285.0, 283.0, 288.0, 287.0, 900.0, 275.0, 0.006])
+    xw = xw + rng.normal(0, [0.05, 3, 3, 6, 5, 200, 6, 0.002], (200, 8))
+    xw[:, 7] = np.clip(xw[:, 7], 0.001, 0.02)
+    uw = rng.uniform(0, 1, (200, 5))
+    dw = np.abs(np.array([15e3, 268.15, 100.0, 2.0, 255.0, 30.0, 100.0, 12.0, 0.002, 101325.0])
+                + rng.normal(0, [5e3, 15, 50, 0, 10, 20, 50, 8, 0.001, 1e3], (200, 10)))
+    margin = plant.fog_margin_K(xw, uw, dw, P)
+    assert (margin < 0).any() and (margin > 0).any()
+    _, f = plant.step(xw, uw, dw, P, with_flows=True, compiled=False)
+    cab = P.cabin
+    h_in = cabin.glass_film_W_m2K(uw[:, 1], cab)
+    t_sup = plant.supply_air_K(xw, uw, f, dw, P)
+    t_film = (cab.h_glass_in_W_m2K * xw[:, 3] + cab.h_glass_defrost_W_m2K * uw[:, 1] * t_sup) / h_in
+    t_glass = cabin.glazing_inner_K(t_film, dw[:, 1], dw[:, 4], dw[:, 7], h_in, P.reference.cab_h_forced_W_m2K_per_m_s, P.body)
+    np.testing.assert_allclose(margin, moisture.fog_margin_K(t_glass, xw[:, 7], dw[:, 9]), rtol=0, atol=1e-8)
 
 
 @pytest.mark.parametrize("bad_u, match", [

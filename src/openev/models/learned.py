@@ -10,12 +10,15 @@ on any model's rollouts, where they measure the black-box and Koopman models' vi
 
 from __future__ import annotations
 
+import numba
 import numpy as np
+from numba.typed import List
 
+from ..physics.kernel import compiled_params
 from ..vocabulary import CONTROL_DT_S, N_X, TEMPS
 from .base import broadcast
 from .mlp import MLP, Scaler
-from .physical import Nominal
+from .physical import Nominal, _advance_rows
 
 NT = len(TEMPS)  # the temperatures the residual corrects
 I_SURF, I_AIR = TEMPS.index(2), TEMPS.index(3)  # where the pack surface and the cabin air sit among them
@@ -40,6 +43,38 @@ class BlackBox:
         out = x + dx
         np.clip(out[:, 0], 0.0, 1.0, out=out[:, 0])
         return out
+
+
+_TEMPS = np.array(TEMPS)
+
+
+@numba.njit(cache=True)
+def _rollout_rows(x, pre, a_ud, s_ud, w0x, wsx, hidden_w, hidden_b, w_out, b_out, sig, mu, k_surf, k_air, bias, pv,
+                  kind, substeps, dt, w_charge, xs):
+    """Sci-ML's open loop over the horizon of ``pre`` (the prior's packed inputs ``[H, B, F]``):
+    per step the compiled prior (:func:`openev.models.physical._advance_rows`), the network on the
+    state and its precomputed input terms ``a_ud``, ``s_ud``, and the residual on the temperatures
+    and along the HVAC heats; the states into ``xs[B, H + 1, 8]``."""
+    n_b, n_h = x.shape[0], pre.shape[0]
+    out, q_first = np.empty_like(x), np.empty((2, n_b))
+    xs[:, 0] = x
+    for k in range(n_h):
+        _advance_rows(x, pre[k], pv, kind, substeps, dt, w_charge, out, q_first)
+        h = np.tanh(x @ w0x + a_ud[k])
+        for layer in range(len(hidden_w)):
+            h = np.tanh(h @ hidden_w[layer] + hidden_b[layer])
+        y = h @ w_out + b_out
+        if wsx.shape[1] > 0:
+            y += x @ wsx + s_ud[k]
+        for r in range(n_b):
+            for j in range(NT):
+                out[r, _TEMPS[j]] += y[r, j] * sig[j] + mu[j]
+            out[r, 2] += y[r, NT + 1] * q_first[1, r] * k_surf
+            out[r, 3] += y[r, NT] * q_first[0, r] * k_air
+            for j in range(out.shape[1]):
+                out[r, j] += bias[r, j]
+        xs[:, k + 1] = out
+        x = out.copy()
 
 
 class SciML:
@@ -96,27 +131,38 @@ class SciML:
     def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
         """:func:`rollout`, with everything that depends only on ``u, d`` -- the prior's HVAC
         terms and the network's first-layer and skip-path input terms -- computed once for
-        the whole horizon (equal to stepping :meth:`predict` to round-off)."""
-        x = np.atleast_2d(np.asarray(x0, dtype=float))
+        the whole horizon, and the horizon's steps (prior, network, residual) in one compiled
+        loop, :func:`_rollout_rows` (equal to stepping :meth:`predict` to round-off)."""
         nom, net, n = self.nominal, self.net, N_X
         u_t, d_t = np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1)  # [H, B, .]
         pre = nom._packed_inputs(u_t, d_t)  # [H, B, F]
+        b = pre.shape[1]
+        x = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(np.asarray(x0, dtype=float)), (b, n)))
         ud = np.concatenate([u_t, d_t], axis=2)
         a_ud = ud @ self._w0[n:] + self._b0
-        s_ud = ud @ self._ws[n:] + self._bs if net.skip else None
-        sig, mu = self._sig, self.y_scaler.mean
-        xs = np.empty((len(x), u_seq.shape[1] + 1, n))
-        xs[:, 0] = x
-        for k in range(u_seq.shape[1]):
-            out, (q_cab, q_bat) = nom._advance(x, pre[k])
-            y = self._forward_rest(x @ self._w0[:n] + a_ud[k], None if s_ud is None else x @ self._ws[:n] + s_ud[k])
-            out[:, TEMPS] += y[:, :NT] * sig + mu
-            out[:, 2] += y[:, NT + 1] * q_bat * self._k_surf
-            out[:, 3] += y[:, NT] * q_cab * self._k_air
-            if bias is not None:
-                out += bias
-            xs[:, k + 1] = x = out
+        s_ud = ud @ self._ws[n:] + self._bs if net.skip else np.zeros(a_ud.shape[:2] + (0,))
+        bias = np.zeros((b, n)) if bias is None else np.ascontiguousarray(np.broadcast_to(bias, (b, n)), dtype=float)
+        xs = np.empty((b, u_seq.shape[1] + 1, n))
+        _rollout_rows(x, pre, a_ud, s_ud, np.ascontiguousarray(self._w0[:n]),
+                      np.ascontiguousarray(self._ws[:n]) if net.skip else np.zeros((n, 0)),
+                      *self._hidden_layers(),
+                      np.ascontiguousarray(net.weights[-1]), net.biases[-1], self._sig, self.y_scaler.mean,
+                      self._k_surf, self._k_air, bias, compiled_params(nom.params), nom.LIMIT, nom.substeps, nom.dt,
+                      nom._w_charge, xs)
         return xs
+
+    def __getstate__(self):  # the compiled layers' lists are rebuilt on demand, not pickled
+        return {k: v for k, v in self.__dict__.items() if k != "_hidden"}
+
+    def _hidden_layers(self):
+        """The network's hidden layers as numba lists of weights and biases (built once)."""
+        if getattr(self, "_hidden", None) is None:
+            ws, bs = List.empty_list(numba.float64[:, ::1]), List.empty_list(numba.float64[::1])
+            for w, b in zip(self.net.weights[1:-1], self.net.biases[1:-1]):
+                ws.append(np.ascontiguousarray(w, dtype=float))
+                bs.append(np.ascontiguousarray(b, dtype=float))
+            self._hidden = (ws, bs)
+        return self._hidden
 
     @staticmethod
     def combine(y: np.ndarray, e_scaled: np.ndarray) -> np.ndarray:

@@ -223,7 +223,7 @@ class PhysicsModel:
         Returns the next state and the HVAC heats of the first substep (the directions of
         Sci-ML's effective-COP factors).
         """
-        x = np.ascontiguousarray(x, dtype=float)
+        x = np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (len(h), N_X)))
         out, q_first = np.empty_like(x), np.empty((2, len(x)))
         _advance_rows(x, np.ascontiguousarray(h), compiled_params(self.params), self.LIMIT, self.substeps, self.dt,
                       self._w_charge, out, q_first)

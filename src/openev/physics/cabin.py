@@ -30,7 +30,7 @@ import numpy as np
 
 from ..params import BodyParams, CabinParams
 from . import body, exterior
-from .kernel import asfloat, kernel
+from .kernel import alltrue, asfloat, kernel
 
 
 @kernel
@@ -120,6 +120,39 @@ def envelope_heat_W(t_air_K, t_trim_K, t_env_K, q_abs_W, q_ext_W, p: CabinParams
     return q_abs_W + p.h_ae_W_K * (t_air_K - t_env_K) + p.h_ie_W_K * (t_trim_K - t_env_K) + q_ext_W
 
 
+@kernel
+def glass_net_W_m2(t_glass_K, t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, a_sky, a_gnd, bp: BodyParams):
+    """Heat into a thin window per m2 of it [W/m2]: the inside film less what the outside takes
+    (:func:`exterior_heat_W` with the window's own long-wave views ``a_sky``, ``a_gnd`` per m2)."""
+    return h_in_W_m2K * (t_in_K - t_glass_K) + exterior_heat_W(t_glass_K, t_amb_K, t_sky_K, v_air_m_s, 1.0, a_sky,
+                                                               a_gnd, h_forced, bp)
+
+
+@kernel
+def glazing_balance_K(t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, a_sky, a_gnd, bp: BodyParams,
+                      iterations=20):
+    """The root of :func:`glass_net_W_m2` [K] by Newton's method (central-difference slope), from the
+    mean of the inside and outside air; stops when every step is below 1e-10 K."""
+    t = 0.5 * (asfloat(t_in_K) + asfloat(t_amb_K))
+    for _ in range(iterations):
+        dt = 1e-4
+        slope = (glass_net_W_m2(t + dt, t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, a_sky, a_gnd, bp)
+                 - glass_net_W_m2(t - dt, t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, a_sky, a_gnd,
+                                  bp)) / (2 * dt)
+        step = glass_net_W_m2(t, t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, a_sky, a_gnd, bp) / slope
+        t = t - step
+        if alltrue(np.abs(step) < 1e-10):
+            break
+    return t
+
+
+def window_views(bp: BodyParams, window: str = "Windshield") -> tuple[float, float]:
+    """Long-wave views of a window per m2 of it: ``(a_sky, a_gnd)`` (:func:`openev.physics.body.exterior_areas`)."""
+    s = next(x for x in body.surfaces(bp) if x.name == window)
+    a = body.exterior_areas(bp, (window,))
+    return a["a_sky_m2"] / s.area_m2, a["a_gnd_m2"] / s.area_m2
+
+
 def glazing_inner_K(t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, bp: BodyParams,
                     window: str = "Windshield", iterations: int = 20):
     r"""Inner surface temperature of a window [K]: the thin glass (its conduction and heat capacity
@@ -131,23 +164,9 @@ def glazing_inner_K(t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, b
 
     with the outside convection and views of :func:`exterior_heat_W` on the window's own tilt
     (the raked windshield sees most of the sky, so it is the first to fog on a clear night).
-    Solved by Newton's method (the balance is monotonic in ``T_g``). The sun on the glass is left
-    out: it only raises the glass's temperature, so the fog margin is conservative.
+    Solved by Newton's method (:func:`glazing_balance_K`; the balance is monotonic in ``T_g``). The
+    sun on the glass is left out: it only raises the glass's temperature, so the fog margin is
+    conservative.
     """
-    s = next(x for x in body.surfaces(bp) if x.name == window)
-    a = body.exterior_areas(bp, (window,))
-    a_sky, a_gnd = a["a_sky_m2"] / s.area_m2, a["a_gnd_m2"] / s.area_m2
-
-    def net(t):  # heat into the glass per m2 of it
-        return h_in_W_m2K * (t_in_K - t) + exterior_heat_W(t, t_amb_K, t_sky_K, v_air_m_s, 1.0, a_sky, a_gnd,
-                                                             h_forced, bp)
-
-    t = 0.5 * (np.asarray(t_in_K, dtype=float) + np.asarray(t_amb_K, dtype=float))
-    for _ in range(iterations):
-        dt = 1e-4
-        slope = (net(t + dt) - net(t - dt)) / (2 * dt)
-        step = net(t) / slope
-        t = t - step
-        if np.all(np.abs(step) < 1e-10):
-            break
-    return t
+    a_sky, a_gnd = window_views(bp, window)
+    return glazing_balance_K(t_in_K, t_amb_K, t_sky_K, v_air_m_s, h_in_W_m2K, h_forced, a_sky, a_gnd, bp, iterations)

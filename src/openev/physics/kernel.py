@@ -6,7 +6,7 @@ numpy over any batch shape; called from compiled code (the plant step of :mod:`o
 the physics priors of :mod:`openev.models.physical`) numba compiles the same source for scalar
 arguments.  The three numpy calls that have no scalar form in numba are written through the
 helpers here, which are numpy's own functions from Python and plain scalar expressions when
-compiled: :func:`where`, :func:`clip` and :func:`asfloat`.
+compiled: :func:`where`, :func:`clip`, :func:`alltrue` and :func:`asfloat`.
 
 Compiled code is cached on disk (numba's ``cache=True``) under ``$OPENEV_CACHE/numba/<digest>``,
 the digest a sha256 of every source file of the package: numba checks only the timestamp of
@@ -69,6 +69,11 @@ def asfloat(x):
     return np.asarray(x, dtype=float)
 
 
+def alltrue(condition):
+    """``numpy.all`` (the condition itself for a scalar in compiled code)."""
+    return np.all(condition)
+
+
 def _scalar(*ts) -> bool:
     return all(isinstance(t, (types.Number, types.Boolean)) for t in ts)
 
@@ -87,6 +92,13 @@ def _clip(x, lo, hi):
     return lambda x, lo, hi: np.minimum(np.maximum(x, lo), hi)
 
 
+@overload(alltrue)
+def _alltrue(condition):
+    if _scalar(condition):
+        return lambda condition: bool(condition)
+    return lambda condition: np.all(condition)
+
+
 @overload(asfloat)
 def _asfloat(x):
     if _scalar(x):
@@ -96,11 +108,14 @@ def _asfloat(x):
 
 def _derived(cls) -> dict:
     """Quantities the compiled code reads from a parameter record besides the class's fields and
-    properties: the envelope's outside areas (:func:`openev.physics.body.envelope_areas`)."""
+    properties: the envelope's outside areas (:func:`openev.physics.body.envelope_areas`) and the
+    windshield's long-wave views (:func:`openev.physics.cabin.window_views`)."""
     if cls.__name__ == "BodyParams":
-        from . import body
+        from . import body, cabin
 
-        return {n: (lambda bp, k=k: body.envelope_areas(bp)[k]) for k, n in enumerate(("a_ext_m2", "a_sky_m2", "a_gnd_m2"))}
+        out = {n: (lambda bp, k=k: body.envelope_areas(bp)[k]) for k, n in enumerate(("a_ext_m2", "a_sky_m2", "a_gnd_m2"))}
+        out |= {n: (lambda bp, k=k: cabin.window_views(bp)[k]) for k, n in enumerate(("windshield_sky", "windshield_gnd"))}
+        return out
     return {}
 
 
