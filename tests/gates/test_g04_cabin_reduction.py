@@ -44,10 +44,6 @@ def test_plant_cabin_matches_reference_and_beats_one_node(gate, cases, one_node)
     assert ok1 and ok2, res
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop the pull-down A's coil dries the air in both cabins, "
-                   "and the re-identification moves: h_ie 18.76 vs 19.5 W/K (-3.8 %), h_at 38.25 vs 37.6 (+1.7 %), h_ae "
-                   "86.11 vs 84.9 (+1.4 %), h_forced 3.916 vs 3.89 (+0.7 %), beta 1.0; the defaults were reduced before "
-                   "humidity, and re-reducing them changes the plant, so every run is regenerated with them next")
 def test_plant_cabin_parameters_are_the_reduction(gate, cases):
     ident = rc.identify_plant_cabin([c for c in cases if c.key in rc.ID_CASES], P)
     dev = {k: abs(v / getattr(P.cabin, k) - 1) for k, v in ident["values"].items()}

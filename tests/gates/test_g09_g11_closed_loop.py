@@ -36,11 +36,12 @@ def _worst(df, col):
     return f"{r['scenario']}/{r['metric']}"
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop, 27/30: A's comfort -5.0 % (PMV RMS 1.80 vs 1.72 for "
-                   "1.550 vs 1.915 kWh: the latent load of SC03's humid air takes capacity and the MPC settles for a warmer, "
-                   "wetter cabin), REAL_cold's energy -1.2 % (4.860 vs 4.802 kWh for PMV RMS 2.08 vs 2.69 and a gradient of "
-                   "0.27 vs 1.81 K), REAL_hot's comfort -0.7 % (1.260 vs 1.252); the design, frozen before these runs, "
-                   "showed the same three cells on the development seeds (-5.1, -1.1, -1.6 %)")
+@pytest.mark.xfail(strict=True, reason="with humidity in the loop and the re-reduced cabin, 26/30: A's comfort -4.9 % "
+                   "(PMV RMS 1.81 vs 1.72 for 1.555 vs 1.915 kWh: the latent load of SC03's humid air takes capacity and "
+                   "the MPC settles for a warmer, wetter cabin), REAL_hot's comfort -2.1 % (1.278 vs 1.252 for 1.247 vs "
+                   "1.668 kWh), REAL_cold's energy -1.5 % (4.877 vs 4.805 kWh for PMV RMS 2.09 vs 2.71 and a gradient of "
+                   "0.28 vs 1.81 K) and E's comfort -0.2 % (2.558 vs 2.554); the design, frozen before these runs, showed "
+                   "the first three on the development seeds (-4.8, -2.9, -1.4 %; E's comfort was positive there)")
 def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     n_pos = int((stats.mean_gain_pct > 0).sum())
     neg = stats[stats.mean_gain_pct <= 0]
@@ -51,10 +52,10 @@ def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop, 26/30 (max p_Holm 0.11, min rank-biserial -1.00): A's "
-                   "comfort and REAL_cold's energy are significant and unanimous the other way (all 15 seeds), REAL_hot's "
-                   "comfort is mixed (p_Holm 0.11, r -0.48) and A's gradient is +41.9 % but not unanimous (r 0.98); the "
-                   "MPC's design was frozen before these runs")
+@pytest.mark.xfail(strict=True, reason="with humidity in the loop and the re-reduced cabin, 25/30 (max p_Holm 0.14, "
+                   "min rank-biserial -1.00): A's comfort and REAL_cold's energy are significant and unanimous the other "
+                   "way (all 15 seeds), REAL_hot's comfort nearly so (r -0.95), E's comfort is mixed (p_Holm 0.14, r -0.45) "
+                   "and A's gradient is +38 % but not unanimous (r 0.83); the MPC's design was frozen before these runs")
 def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert set(stats.n) == {len(ex.MAIN_SEEDS)}
     good = (stats.p_holm < 0.01) & (stats.rbc == 1.0)
@@ -64,11 +65,11 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop, 590/660 over 22 variants (worst battery.c_core_J_K*1.2 "
-                   "A/grad_mean_K -36.7 %, a gradient of hundredths of a kelvin): the three cells that fail unperturbed "
-                   "fail under most variants (A's comfort 22/22, -3.1 to -5.7 %; REAL_cold's energy 21/22, -0.19 to -3.4 %; "
-                   "REAL_hot's comfort 19/22, down to -9.2 %), plus A's gradient (3), E's comfort (4, at most -0.7 %) and "
-                   "REAL_cold's CO2 (1, -0.05 %)")
+@pytest.mark.xfail(strict=True, reason="with humidity in the loop and the re-reduced cabin, 563/660 over 22 variants "
+                   "(worst battery.r0_ref_ohm*0.8 A/grad_mean_K -24.6 %, a gradient of hundredths of a kelvin): the four "
+                   "cells that fail unperturbed fail under most variants (A's comfort 22/22, -3.1 to -6.4 %; REAL_cold's "
+                   "energy 21/22, -0.16 to -3.3 %; REAL_hot's comfort 21/22, down to -10.6 %; E's comfort 19/22, down to "
+                   "-3.7 %), plus A's gradient (13) and REAL_cold's CO2 (1, -0.00 %)")
 def test_g11_gains_stay_positive_under_perturbation(gate):
     means = ex.sensitivity_cells(ex.load("sensitivity")).reset_index()
     n_pos = int((means.gain_pct > 0).sum())

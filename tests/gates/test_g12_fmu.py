@@ -57,10 +57,10 @@ def test_every_scenario_runs_on_the_fmu(gate):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop, 27/30 on the FMU (seed 0): A's comfort -3.6 % and "
-                   "REAL_cold's energy -1.4 %, the cells that fail on the Python plant (G09), and A's gradient -1.2 % (a "
-                   "gradient of hundredths of a kelvin); max FMU-Python gap 12.9 pp; the FMU agrees with the Python "
-                   "references open loop (G12's cross-check)")
+@pytest.mark.xfail(strict=True, reason="with humidity in the loop and the re-reduced cabin, 26/30 on the FMU (seed 0): "
+                   "A's comfort -4.3 %, E's comfort -0.7 % and REAL_cold's energy -1.3 %, cells that fail on the Python "
+                   "plant (G09), and A's gradient -6.9 % (a gradient of hundredths of a kelvin); max FMU-Python gap "
+                   "6.1 pp; the FMU agrees with the Python references open loop (G12's cross-check)")
 def test_all_gains_are_positive_on_the_fmu(gate):
     """The gains recomputed from the FMU closed-loop runs of the run engine (results/runs/fmu.csv)."""
     tab = derived.fmu_gains(ex.load(ex.FMU_EXPERIMENT), ex.load("main"))
