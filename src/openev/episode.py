@@ -52,10 +52,12 @@ def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, p
     """Several episodes of one scenario in lock-step: one :func:`run_episode` per member.
 
     The lists (one entry per member; ``None`` entries take :func:`run_episode`'s defaults)
-    may differ in seed, plant and parameters.  When every controller is of one class that
-    has a static ``act_batch(controllers, observations, forecasts)`` (the MPC), each
-    control instant is decided by one call for all members; otherwise each member's
-    ``act`` is called in turn.  A member's result equals its own :func:`run_episode`.
+    may differ in seed, plant and parameters; each member drives its seed's trip
+    (:meth:`Scenario.trip`), so a family's members may differ in length and drop out as they
+    finish.  When every controller is of one class that has a static
+    ``act_batch(controllers, observations, forecasts)`` (the MPC), each control instant is
+    decided by one call for the members still driving; otherwise each member's ``act`` is
+    called in turn.  A member's result equals its own :func:`run_episode`.
     """
     n = len(controllers)
     if len(seeds) != n:
@@ -74,20 +76,18 @@ def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, p
 
     loops = [EpisodeLoop(scenario, controllers[i], seeds[i], pick(plant_models, i), pick(params, i), forecaster_of(i),
                          pick(controller_params, i)) for i in range(n)]
-    if len({lp.n_steps for lp in loops}) != 1:
-        raise ValueError("run_episodes: the members' disturbances differ in length; run them apart")
     cls = type(controllers[0])
     batch = getattr(cls, "act_batch", None) if n > 1 and all(type(c) is cls for c in controllers) else None
     k_ctrl = int(round(control_dt_s))
-    for k0 in range(0, loops[0].n_steps, k_ctrl):
-        k1 = min(k0 + k_ctrl, loops[0].n_steps)
-        seen = [lp.observe(k0) for lp in loops]
-        if batch is not None:
-            us = batch(controllers, [o for o, _ in seen], [f for _, f in seen])
+    for k0 in range(0, max(lp.n_steps for lp in loops), k_ctrl):
+        live = [lp for lp in loops if k0 < lp.n_steps]  # a family's trips differ in length: members drop out
+        seen = [lp.observe(k0) for lp in live]
+        if batch is not None and len(live) > 1:
+            us = batch([lp.controller for lp in live], [o for o, _ in seen], [f for _, f in seen])
         else:
-            us = [c.act(o, f) for c, (o, f) in zip(controllers, seen)]
-        for lp, u in zip(loops, us):
-            lp.advance(k0, k1, u)
+            us = [lp.controller.act(o, f) for lp, (o, f) in zip(live, seen)]
+        for lp, u in zip(live, us):
+            lp.advance(k0, min(k0 + k_ctrl, lp.n_steps), u)
     return [lp.finish() for lp in loops]
 
 
@@ -95,6 +95,7 @@ class EpisodeLoop:
     """One episode's plant, forecaster and records between control instants."""
 
     def __init__(self, scenario, controller, seed, plant_model, params, forecaster, controller_params):
+        scenario = scenario.trip(seed)  # the trip this seed drives (the scenario itself without a family)
         self.scenario, self.controller, self.forecaster = scenario, controller, forecaster
         self.params = params = params or PlantParams()
         self.controller_params = controller_params or params

@@ -24,6 +24,8 @@ wrong), so a new scenario needs no code.  The format::
     [initial]                            # soc, t_batt_C, t_air_C, t_trim_C, co2_ppm, t_env_C (optional)
     [cabin]                              # n_occ, t_set_C, met, clo (the cabin's humidity is a state)
     [noise]                              # optional: the fields of Noise
+    [family]                             # optional: what a seed draws (the fields of Family), e.g.
+    # day_window_d = 15; start_hour = [7.0, 17.0]; n_cycles = [1, 3]; n_occ = [1, 3]; soc = [0.4, 0.95]
 
 Relative paths are relative to the scenario file.  :meth:`Scenario.disturbances` and
 :meth:`Scenario.initial_state` turn (scenario, seed) into the exact inputs of a run; every
@@ -92,6 +94,47 @@ class Noise:
     x0_batt_K: float = 0.3
 
 
+TRIP_DRAWS = 200  # draws of a family's day and hour before its t_start_C band is declared unreachable
+
+
+@dataclass(frozen=True)
+class Family:
+    """What a seed draws: a genuinely different trip of the same kind (uniform within each band).
+
+    ``day_window_d``  TMY weather: the day within +-this many days of the scenario's date (same year)
+    ``start_hour``    TMY weather: the trip's start hour (local standard time)
+    ``t_start_C``     TMY weather: only days and hours whose ambient at the start lies in this band
+                      (a cold morning, a hot afternoon); redrawn until one does
+    ``t_amb_C``, ``i_sol_W_m2``, ``rh_pct``  fixed weather: the test's tolerance band (or the design
+                      condition's) of each
+    ``cycles``, ``n_cycles``  the trip: ``n_cycles`` cycles drawn from ``cycles`` (with replacement, in
+                      the order drawn)
+    ``traffic``       a scaling of the whole speed trace (traffic: a slower or faster run of the route)
+    ``n_occ``         occupants (integers, both ends included)
+    ``soc``           initial state of charge
+    ``soak_K``        initial cabin (air, trim, envelope) soak: an offset added to the scenario's
+    ``batt_K``        initial pack temperature offset
+
+    The initial temperatures follow the drawn weather: a seed's trip starts with the scenario's
+    soak relative to the ambient at its start (its cabin and pack are as far above or below the
+    air as the scenario's), plus the drawn offsets.  ``None``: that field is the scenario's.
+    """
+
+    day_window_d: int | None = None
+    start_hour: tuple[float, float] | None = None
+    t_start_C: tuple[float, float] | None = None
+    t_amb_C: tuple[float, float] | None = None
+    i_sol_W_m2: tuple[float, float] | None = None
+    rh_pct: tuple[float, float] | None = None
+    cycles: tuple[str, ...] | None = None
+    n_cycles: tuple[int, int] | None = None
+    traffic: tuple[float, float] | None = None
+    n_occ: tuple[int, int] | None = None
+    soc: tuple[float, float] | None = None
+    soak_K: tuple[float, float] | None = None
+    batt_K: tuple[float, float] | None = None
+
+
 @dataclass(frozen=True)
 class Scenario:
     key: str
@@ -111,12 +154,65 @@ class Scenario:
     noise: Noise = field(default_factory=Noise)
     heading_deg: float | None = None  # where the car's front faces (clockwise from north); None: averaged
     t_env0_K: float | None = None  # initial outer envelope; None: the interior's
+    speed_scale: float = 1.0  # the trace's speeds times this (a family's traffic draw)
+    family: Family | None = None  # what a seed draws (None: every seed drives this one trip)
 
     # ------------------------------------------------------------------ draws
     def rng(self, seed: int, stream: str = "disturbance") -> np.random.Generator:
         """The Generator of (scenario, seed, stream): stable across runs and machines."""
         digest = hashlib.sha256(f"{self.key}|{stream}".encode()).digest()
         return np.random.default_rng(np.random.SeedSequence([int.from_bytes(digest[:8], "little"), int(seed)]))
+
+    def trip(self, seed: int) -> "Scenario":
+        """The trip seed ``seed`` drives: the scenario itself without a :class:`Family`, else a concrete
+        scenario (same key, no family) drawn from the stream ``"trip"`` of (scenario, seed)."""
+        fam = self.family
+        if fam is None:
+            return self
+        rng = self.rng(seed, "trip")
+        band = lambda b: float(rng.uniform(b[0], b[1]))  # noqa: E731
+        w, changes = self.weather, {}
+        t_amb0_nom = _start_ambient_K(w)
+        if isinstance(w, TMYWeather):
+            nominal = w
+            for _ in range(TRIP_DRAWS):
+                day, hour = (nominal.month, nominal.day), nominal.start_hour
+                if fam.day_window_d is not None:
+                    doy = pd.Timestamp(2001, nominal.month, nominal.day).day_of_year + int(
+                        rng.integers(-fam.day_window_d, fam.day_window_d + 1))
+                    date = pd.Timestamp(2001, 1, 1) + pd.Timedelta(days=(doy - 1) % 365)
+                    day = (date.month, date.day)
+                if fam.start_hour is not None:
+                    hour = band(fam.start_hour)
+                w = TMYWeather(nominal.site, day[0], day[1], hour)
+                if fam.t_start_C is None or fam.t_start_C[0] <= _start_ambient_K(w) - 273.15 <= fam.t_start_C[1]:
+                    break
+            else:
+                raise ValueError(f"scenario {self.key!r}, seed {seed}: no day in {TRIP_DRAWS} draws of its family "
+                                 f"starts within t_start_C = {fam.t_start_C} degC; widen the window or the band")
+        else:
+            w = FixedWeather(c_to_k(band(fam.t_amb_C)).item() if fam.t_amb_C else w.t_amb_K,
+                             band(fam.i_sol_W_m2) if fam.i_sol_W_m2 else w.i_sol_W_m2,
+                             band(fam.rh_pct) if fam.rh_pct else w.rh_pct, w.p_Pa)
+        changes["weather"] = w
+        if fam.n_cycles is not None:
+            pool = fam.cycles or self.cycles
+            n = int(rng.integers(fam.n_cycles[0], fam.n_cycles[1] + 1))
+            changes["cycles"] = tuple(pool[i] for i in rng.integers(0, len(pool), n))
+        if fam.traffic is not None:
+            changes["speed_scale"] = band(fam.traffic)
+        if fam.n_occ is not None:
+            changes["n_occ"] = int(rng.integers(fam.n_occ[0], fam.n_occ[1] + 1))
+        if fam.soc is not None:
+            changes["soc0"] = band(fam.soc)
+        # the soak follows the weather: as far from the trip's starting ambient as the scenario's
+        shift = _start_ambient_K(w) - t_amb0_nom
+        soak = shift + (band(fam.soak_K) if fam.soak_K else 0.0)
+        changes["t_batt0_K"] = self.t_batt0_K + shift + (band(fam.batt_K) if fam.batt_K else 0.0)
+        changes["t_air0_K"], changes["t_trim0_K"] = self.t_air0_K + soak, self.t_trim0_K + soak
+        if self.t_env0_K is not None:
+            changes["t_env0_K"] = self.t_env0_K + soak
+        return dataclasses.replace(self, family=None, **changes)
 
     def speed_trace(self) -> pd.DataFrame:
         """The cycles back to back at 1 Hz (each later cycle drops its first idle sample)."""
@@ -130,6 +226,7 @@ class Scenario:
 
     @property
     def duration_s(self) -> float:
+        """The trip's length [s] (a family's: the scenario's own cycles; a seed's is ``trip(seed).duration_s``)."""
         return float(len(self.speed_trace()) - 1)
 
     def disturbances(self, seed: int, vehicle: VehicleParams | None = None,
@@ -144,13 +241,15 @@ class Scenario:
         sky temperature comes from the weather file's horizontal infrared radiation (a fixed-weather
         test cell: its walls at the cell's air temperature, the lamps overhead, no wind).
         """
+        if self.family is not None:
+            return self.trip(seed).disturbances(seed, vehicle, body_params)
         vehicle = vehicle or VehicleParams()
         rng = self.rng(seed)
         trace = self.speed_trace()
         n = len(trace)
         nz = self.noise
         scale = 1.0 + nz.speed_rel * float(np.clip(rng.standard_normal(), -2.5, 2.5))
-        v = trace["speed_m_s"].to_numpy() * scale
+        v = trace["speed_m_s"].to_numpy() * (self.speed_scale * scale)
         p_trac = roadload.trace_traction_power(v, trace["grade"].to_numpy(), vehicle)
         ext = exterior_base(self.weather, n, self.heading_deg, body_params or BodyParams())
         t_amb, i_sol = ext["t_amb_K"], ext["i_sol_W_m2"]
@@ -172,6 +271,8 @@ class Scenario:
     def initial_state(self, seed: int) -> np.ndarray:
         """Initial plant state ``x0`` (core = surface: a pack at rest is isothermal; the soaked cabin's
         air holds the outside air's water, capped at saturation at its own temperature)."""
+        if self.family is not None:
+            return self.trip(seed).initial_state(seed)
         rng = self.rng(seed, "initial")
         nz = self.noise
         dc, db = nz.x0_cabin_K * rng.standard_normal(), nz.x0_batt_K * rng.standard_normal()
@@ -234,6 +335,13 @@ def ambient_humidity(weather, n: int) -> tuple[np.ndarray, np.ndarray]:
     return psychro.humidity_ratio(psychro.saturation_pressure_Pa(w["t_dew_K"].to_numpy()[:n]), p), p
 
 
+def _start_ambient_K(weather) -> float:
+    """The outside air's temperature [K] at a trip's start."""
+    if isinstance(weather, FixedWeather):
+        return float(weather.t_amb_K)
+    return float(data.weather_window(weather.site, weather.month, weather.day, weather.start_hour, 1.0)["t_amb_K"].iloc[0])
+
+
 def _ou(rng: np.random.Generator, n: int, tau_s: float) -> np.ndarray:
     """Unit-variance Ornstein–Uhlenbeck path at 1 s steps, started from its stationary law."""
     a = np.exp(-1.0 / tau_s)
@@ -252,12 +360,19 @@ SCENARIO_DIR = Path(__file__).resolve().parent / "scenario_files"
 PAPER_KEYS = ("A", "C", "D", "E", "REAL_hot", "REAL_cold")  # the paper's order
 
 _TOP = {"key": str, "label": str, "description": str, "cycles": list, "heading_deg": (int, float), "weather": dict,
-        "initial": dict, "cabin": dict, "noise": dict}
+        "initial": dict, "cabin": dict, "noise": dict, "family": dict}
 _INITIAL = {"soc": (0.0, 1.0), "t_batt_C": (-60.0, 90.0), "t_air_C": (-60.0, 90.0), "t_trim_C": (-60.0, 100.0),
             "co2_ppm": (300.0, 5000.0), "t_env_C": (-60.0, 110.0)}
 _CABIN = {"n_occ": (0, 9), "t_set_C": (10.0, 35.0), "met": (0.8, 4.0), "clo": (0.0, 2.0)}
 _FIXED = {"t_amb_C": (-60.0, 60.0), "i_sol_W_m2": (0.0, 1400.0), "rh_pct": (0.0, 100.0), "p_kPa": (50.0, 110.0)}
 _TMY = {"site": None, "month": (1, 12), "day": (1, 31), "start_hour": (0.0, 24.0)}
+# [family]: a band [lo, hi] per field within these limits (day_window_d: one integer; cycles: a list)
+_FAMILY_BANDS = {"start_hour": (0.0, 23.99), "t_start_C": _FIXED["t_amb_C"], "t_amb_C": _FIXED["t_amb_C"],
+                 "i_sol_W_m2": _FIXED["i_sol_W_m2"],
+                 "rh_pct": _FIXED["rh_pct"], "n_cycles": (1, 20), "traffic": (0.5, 1.5), "n_occ": _CABIN["n_occ"],
+                 "soc": (0.05, 1.0), "soak_K": (-30.0, 30.0), "batt_K": (-30.0, 30.0)}
+_FAMILY_INTEGER = ("n_cycles", "n_occ")
+_FAMILY_TMY, _FAMILY_FIXED = ("day_window_d", "start_hour", "t_start_C"), ("t_amb_C", "i_sol_W_m2", "rh_pct")
 
 
 def _number(path: Path, name: str, value, bounds, integer: bool = False):
@@ -293,6 +408,44 @@ def _resolve(path: Path, name: str) -> str:
             raise ScenarioFileError(f"{path}: {name!r} is not a file ({p})")
         return str(p)
     return name
+
+
+def _family(path: Path, raw: dict, tmy: bool) -> Family | None:
+    """The optional ``[family]`` table (:class:`Family`), checked field by field."""
+    got = raw.get("family")
+    if got is None:
+        return None
+    names = [f.name for f in dataclasses.fields(Family)]
+    unknown = sorted(set(got) - set(names))
+    if unknown:
+        raise ScenarioFileError(f"{path}: unknown field family.{unknown[0]!r} (expected {names})")
+    wrong = [k for k in got if k in (_FAMILY_FIXED if tmy else _FAMILY_TMY)]
+    if wrong:
+        kind = "a TMY3 window" if tmy else "fixed weather"
+        raise ScenarioFileError(f"{path}: field family.{wrong[0]!r} does not apply to {kind}")
+    out = {}
+    for k, v in got.items():
+        if k == "day_window_d":
+            out[k] = _number(path, f"family.{k}", v, (0, 60), integer=True)
+        elif k == "cycles":
+            if not isinstance(v, list) or not v or not all(isinstance(c, str) for c in v):
+                raise ScenarioFileError(f"{path}: field 'family.cycles' must be a non-empty list of cycle names")
+            pool = tuple(_resolve(path, c) for c in v)
+            bad = [c for c in pool if "/" not in c and c.lower() not in data.CYCLES]
+            if bad:
+                raise ScenarioFileError(f"{path}: field 'family.cycles': unknown cycle {bad[0]!r} "
+                                        f"(bundled: {list(data.CYCLES)}, or the path of a CSV file)")
+            out[k] = pool
+        else:
+            if not isinstance(v, list) or len(v) != 2:
+                raise ScenarioFileError(f"{path}: field 'family.{k}' must be a band [low, high], got {v!r}")
+            lo, hi = (_number(path, f"family.{k}", e, _FAMILY_BANDS[k], integer=k in _FAMILY_INTEGER) for e in v)
+            if lo > hi:
+                raise ScenarioFileError(f"{path}: field 'family.{k}' = {v!r}: the low end exceeds the high end")
+            out[k] = (lo, hi) if k in _FAMILY_INTEGER else (float(lo), float(hi))
+    if "cycles" in out and "n_cycles" not in out:
+        raise ScenarioFileError(f"{path}: field 'family.cycles' needs 'family.n_cycles' (how many a trip draws)")
+    return Family(**out)
 
 
 def from_file(path) -> Scenario:
@@ -378,7 +531,8 @@ def from_file(path) -> Scenario:
                     met=float(val["cabin.met"]), clo=float(val["cabin.clo"]),
                     noise=noise,
                     heading_deg=heading,
-                    t_env0_K=c_to_k(float(val["initial.t_env_C"])).item() if "initial.t_env_C" in val else None)
+                    t_env0_K=c_to_k(float(val["initial.t_env_C"])).item() if "initial.t_env_C" in val else None,
+                    family=_family(path, raw, isinstance(weather, TMYWeather)))
 
 
 SCENARIOS: dict[str, Scenario] = {k: from_file(SCENARIO_DIR / f"{k}.toml") for k in PAPER_KEYS}

@@ -210,10 +210,11 @@ class CEMMPC:
         for m, o in zip(mpcs[1:], observations[1:]):
             if m.model is not m0.model or m.cfg != c:
                 raise ValueError("act_batch: every MPC must share one prediction model and one MPCConfig")
-            if o.time_s != o0.time_s or o.scenario != o0.scenario or cost_params(o.params) != cost_params(o0.params):
-                raise ValueError("act_batch: the members must be at the same instant of one scenario and share "
-                                 "the parameters of the cost (battery, heat pump, comfort, air, PMV band, fog guard, "
-                                 "cabin, body, reference)")
+            if (o.time_s != o0.time_s or (o.scenario.key, o.scenario.met, o.scenario.clo)
+                    != (o0.scenario.key, o0.scenario.met, o0.scenario.clo) or cost_params(o.params) != cost_params(o0.params)):
+                raise ValueError("act_batch: the members must be at the same instant of one scenario (its trips may "
+                                 "differ, not the occupants' activity and clothing) and share the parameters of the "
+                                 "cost (battery, heat pump, comfort, air, PMV band, fog guard, cabin, body, reference)")
         n_mem, n, h = len(mpcs), c.samples, c.horizon
         d = np.stack([m._warm_start(o, f) for m, o, f in zip(mpcs, observations, forecasts)])  # [B, H, 4]
         for m, o in zip(mpcs, observations):

@@ -54,7 +54,7 @@ every input its runs depend on and of the CSV itself; gate G13 fails when they a
 current ones (:func:`provenance_problems`).
 """
 
-from .analysis import gains, sensitivity_cells, statistics
+from .analysis import gains, seed_spread, sensitivity_cells, statistics
 from .cache import cache_dir, code_version
 from .plan import (
                    ABLATION_SEEDS,
@@ -105,4 +105,4 @@ __all__ = ["ABLATION_SEEDS", "DESIGN_CHECK_SEEDS", "DESIGN_CHECK_STEPS", "DESIGN
            "SENSITIVITY_GUARDS", "SENSITIVITY_PARAMS", "SENSITIVITY_SEEDS", "SENSITIVITY_VARIANTS", "batches",
            "cache_dir", "code_version", "execute", "execute_batch", "gains", "load", "make_controller",
            "parameter_value", "plan", "provenance", "provenance_path", "provenance_problems", "reproduce", "run_all",
-           "sensitivity_cells", "split_variant", "statistics", "tidy", "variant_params", "write"]
+           "seed_spread", "sensitivity_cells", "split_variant", "statistics", "tidy", "variant_params", "write"]

@@ -40,3 +40,19 @@ def statistics(g: pd.DataFrame) -> pd.DataFrame:
 def sensitivity_cells(df: pd.DataFrame) -> pd.Series:
     """Mean gain [%] of every (variant, scenario, metric) cell of a sensitivity experiment (what G11 counts)."""
     return gains(df, by=("variant", "scenario")).groupby(["variant", "scenario", "metric"]).gain_pct.mean()
+
+
+def seed_spread(df: pd.DataFrame, metrics_=metrics.GAIN_METRICS) -> pd.DataFrame:
+    """Between-seed spread of every KPI per scenario (family) and controller: mean, standard
+    deviation, coefficient of variation (std / |mean|, sample std with ``ddof=1``), min and max
+    over the seeds of each (scenario, controller, model, variant) cell of a wide run table."""
+    rows = []
+    for (sc, ctrl, model, variant), g in df.groupby(["scenario", "controller", "model", "variant"], sort=False):
+        for m in metrics_:
+            v = g[m].to_numpy(dtype=float)
+            mean, std = float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else float("nan")
+            rows.append({"scenario": sc, "controller": ctrl, "model": model, "variant": variant, "metric": m,
+                         "n_seeds": len(v), "mean": mean, "std": std,
+                         "cv": std / abs(mean) if mean != 0.0 else float("nan"), "min": float(v.min()),
+                         "max": float(v.max())})
+    return pd.DataFrame(rows)

@@ -133,7 +133,9 @@ def cache_dir_has(run: Run) -> bool:
 
 @lru_cache(maxsize=None)
 def _duration(scenario: str) -> float:
-    return float(len(scenarios.get(scenario).disturbances(0, PlantParams().vehicle)))
+    """Simulated seconds of the scenario's longest trip among seeds 0-15 (a family's trips differ)."""
+    sc = scenarios.get(scenario)
+    return max(sc.trip(seed).duration_s for seed in range(16)) + 1.0
 
 
 _WATCHDOG: list = []
