@@ -1,6 +1,7 @@
 from dataclasses import replace
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from openev import control, episode, experiments, metrics, models, plant, scenarios, vocabulary
@@ -324,3 +325,26 @@ def test_a_recirculated_winter_cabin_fogs_without_the_guard_and_not_with_it():
         fogged[label] = float(metrics.violations(frame, P)["fog"].sum())
         assert k["fog_s"] >= fogged[label]
     assert fogged["unguarded"] > 1000.0 and fogged["guarded"] == 0.0, fogged
+
+
+def test_the_comfort_target_replaces_the_set_point_and_its_radiant_model_is_calibrated():
+    """R8: with ``comfort_target`` the thermostat tracks the PMV-neutral air temperature of its
+    radiant estimate; calibrate_radiant recovers the coefficients of frames built from them."""
+    cfg = control.RuleBasedConfig(comfort_target=True, rad_sun_K_per_kW=4.0, rad_amb=0.1)
+    rb = control.RuleBased(cfg)
+    o = obs(t_cab=c_to_k(22.0).item())
+    target = rb.target_K(o)
+    assert abs(target - o.scenario.t_set_K) > 0.3  # it is not the driver's 22 degC
+    for t_cab, demand in ((target - 1.0, False), (target + 1.0, True)):  # cooling: demand only above the target
+        rb.reset()
+        u = rb.act(obs(t_cab=t_cab), None)
+        assert (u[0] > 0.0) == demand
+    rng = np.random.default_rng(0)
+    frames = []
+    for _ in range(3):
+        n = 200
+        t_air, t_amb, q = rng.uniform(290, 310, n), rng.uniform(260, 315, n), rng.uniform(0, 800, n)
+        t_rad = t_air + 4.0 * q / 1e3 + 0.1 * (t_amb - t_air)
+        frames.append(pd.DataFrame({"t_air_K": t_air, "t_trim_K": t_rad, "t_env_K": t_rad, "q_glaz_W": q,
+                                    "t_amb_K": t_amb}))
+    assert control.calibrate_radiant(frames) == pytest.approx((4.0, 0.1), rel=1e-9)

@@ -30,3 +30,23 @@ def test_pmv_ppd_broadcast_and_scalars():
     assert one[0].shape == (1,) and one[0][0] == pytest.approx(pmv[0, 0], abs=0)
     # a neutral point of ISO 7730's table D.1 (22 degC, 0.1 m/s, 60 %, 1.2 met, 0.5 clo: PMV -0.75)
     assert comfort.pmv_ppd(295.15, 295.15, 0.1, 60.0, 1.2, 0.5)[0][0] == pytest.approx(-0.75, abs=0.01)
+
+
+def test_the_neutral_air_temperature_zeroes_pmv_and_moves_the_way_comfort_does():
+    """R8's comfort-equivalent target: PMV is zero there, and it falls with sun on the occupant,
+    heavier clothing and higher activity, and rises as the surfaces follow a colder outside."""
+    def pmv_at(t, dtr0, k, t_amb, v=0.2, rh=40.0, met=1.2, clo=0.5):
+        return comfort.pmv_ppd(t, t + dtr0 + k * (t_amb - t), v, rh, met, clo)[0][0]
+
+    base = dict(dt_rad0_K=2.0, k_amb=0.2, t_amb_K=303.15, air_speed_m_s=0.2, rh_pct=40.0, met=1.2, clo=0.5)
+    t0 = comfort.neutral_air_K(**base)
+    assert abs(pmv_at(t0, 2.0, 0.2, 303.15)) < 1e-5 and 293.0 < t0 < 300.0
+    assert comfort.neutral_air_K(**{**base, "dt_rad0_K": 6.0}) < t0  # more sun: cooler air for the same comfort
+    assert comfort.neutral_air_K(**{**base, "clo": 1.0}) < t0
+    assert comfort.neutral_air_K(**{**base, "met": 1.6}) < t0
+    winter = {**base, "t_amb_K": 263.15, "clo": 1.0, "dt_rad0_K": 0.0}
+    assert comfort.neutral_air_K(**winter) > comfort.neutral_air_K(**{**winter, "k_amb": 0.0})  # cold glass
+    # beyond the bracket the target is its end, not an extrapolation
+    lo, hi = comfort.NEUTRAL_BRACKET_C
+    assert comfort.neutral_air_K(**{**base, "dt_rad0_K": 60.0}) == pytest.approx(lo + 273.15)
+    assert comfort.neutral_air_K(**{**base, "dt_rad0_K": -60.0, "clo": 0.0}) == pytest.approx(hi + 273.15)

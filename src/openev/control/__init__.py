@@ -6,7 +6,7 @@ forecast) -> u``, optional ``reset(scenario, seed)``); a controller that also ha
 its frame (the MPC logs its shield interventions and cost this way).
 
 =================  ==============================================================
-``rule_based``     :class:`RuleBased`, rules R1-R6 (its module docstring)
+``rule_based``     :class:`RuleBased`, rules R1-R8 (its module docstring); :func:`calibrate_radiant`
 ``forecast``       :class:`Forecaster`, the disturbance preview every MPC shares
 ``cost``           :class:`CostWeights` and :func:`stage_cost`, the MPC's objective J
 ``shield``         :class:`Shield`, the auditable guards G1-G3
@@ -19,8 +19,8 @@ from .cost import CostWeights, stage_cost
 from .forecast import Forecaster
 from .mpc import CEMMPC, MPCConfig, fresh_flow_floor, structured_proposals
 from .open_loop import ConstantController
-from .rule_based import RuleBased, RuleBasedConfig
+from .rule_based import RuleBased, RuleBasedConfig, calibrate_radiant
 from .shield import Shield, ShieldConfig
 
 __all__ = ["CEMMPC", "ConstantController", "CostWeights", "Forecaster", "MPCConfig", "RuleBased", "RuleBasedConfig",
-           "Shield", "ShieldConfig", "fresh_flow_floor", "stage_cost", "structured_proposals"]
+           "Shield", "ShieldConfig", "calibrate_radiant", "fresh_flow_floor", "stage_cost", "structured_proposals"]

@@ -14,6 +14,13 @@ R5  Shared capacity, fixed priority: the battery share is 0.3 when the pack asks
     compressor runs at max(d_cab, 0.6 while the pack is conditioned).
 R6  Fresh air: a fixed minimum of 20 %, raised to 70 % by a CO2 trigger above 1100 ppm until
     CO2 falls below 900 ppm.
+R8  Comfort target (``comfort_target``; off in the production default): instead of the driver's
+    set-point, R2 tracks the comfort-equivalent set-point of an automatic climate control, the
+    cabin-air temperature at which PMV is zero (:func:`openev.physics.comfort.neutral_air_K`) for the
+    occupants' activity and clothing, the air speed of the current blower and the cabin humidity
+    sensor's RH, with the mean radiant temperature estimated from the sun-load sensor and the
+    ambient, ``t_rad = t_air + rad_sun_K_per_kW q_glaz + rad_amb (t_amb - t_air)`` (the coefficients
+    calibrated on development trips, :func:`calibrate_radiant`), offset by ``target_offset_K``.
 R7  Defog: the windshield humidity sensor's fog margin (:func:`openev.plant.fog_margin_K`) below
     3 K switches to full outside air with the blower at least 0.6 and, in cooling, the compressor
     at least 0.3 (A/C dehumidification), until the margin is back above 5 K.
@@ -26,9 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import plant
-from ..physics import heatpump
+from ..physics import comfort, heatpump
 from ..units import c_to_k
-from ..vocabulary import CONTROL_DT_S, Observation
+from ..vocabulary import CONTROL_DT_S, DISTURBANCES, Observation
 
 
 @dataclass
@@ -55,6 +62,10 @@ class RuleBasedConfig:
     fresh_fog: float = 1.0
     blow_fog: float = 0.6
     comp_fog: float = 0.3
+    comfort_target: bool = False  # R8: a PMV-neutral target instead of the driver's set-point
+    rad_sun_K_per_kW: float = 0.0  # R8's radiant estimate: K of mean radiant excess per kW the glazing transmits
+    rad_amb: float = 0.0  # ... and the share of the ambient-to-air difference the surfaces take
+    target_offset_K: float = 0.0  # R8's target minus the PMV-neutral air temperature
 
 
 class RuleBased:
@@ -72,11 +83,21 @@ class RuleBased:
         self.co2_on = False
         self.fog_on = False
 
+    def target_K(self, obs: Observation) -> float:
+        """R8's cabin-air target [K]: PMV-neutral under the radiant estimate, plus ``target_offset_K``."""
+        c, p, s = self.cfg, obs.params, obs.scenario
+        v = p.comfort.air_speed_min_m_s + p.comfort.air_speed_blow_m_s * float(obs.u_prev[1])
+        rh = float(plant.relative_humidity_pct(obs.x, obs.d))
+        q_glaz_kW = float(obs.d[DISTURBANCES.index("q_glaz_W")]) / 1e3
+        return comfort.neutral_air_K(c.rad_sun_K_per_kW * q_glaz_kW, c.rad_amb, obs.t_amb_K, v, rh, s.met,
+                                     s.clo) + c.target_offset_K
+
     def act(self, obs: Observation, forecast=None) -> np.ndarray:
         c, p = self.cfg, obs.params
         t_batt, t_cab, co2 = obs.t_batt_K, obs.t_cab_K, obs.co2_ppm
         cooling = bool(heatpump.is_cooling(obs.t_amb_K, p.heat_pump))
-        err = (t_cab - obs.scenario.t_set_K) if cooling else (obs.scenario.t_set_K - t_cab)
+        t_set = self.target_K(obs) if c.comfort_target else obs.scenario.t_set_K
+        err = (t_cab - t_set) if cooling else (t_set - t_cab)
         # R2: PI with clamping anti-windup
         raw = c.kp_per_K * (err + self.integral / c.ti_s)
         if 0.0 < raw < 1.0 or (raw >= 1.0 and err < 0) or (raw <= 0.0 and err > 0):
@@ -119,3 +140,22 @@ class RuleBased:
             if cooling:
                 u_comp = max(u_comp, c.comp_fog)
         return np.array([u_comp, u_blow, u_pump, f_fresh, s_batt])
+
+
+def calibrate_radiant(frames, p=None) -> tuple[float, float]:
+    """R8's radiant coefficients ``(rad_sun_K_per_kW, rad_amb)``: the least-squares fit of the
+    occupant's mean radiant excess over the air, ``t_rad - t_air`` (:func:`openev.physics.comfort.
+    cabin_comfort_inputs` of the cabin state), on the transmitted sun ``q_glaz`` [kW] and the
+    ambient-to-air difference, over every 1 s sample of the episode ``frames`` given (development
+    trips: what a climate-control team calibrates in a climatic wind tunnel)."""
+    from ..params import PlantParams
+
+    p = p or PlantParams()
+    a, y = [], []
+    for f in frames:
+        t_rad, _ = comfort.cabin_comfort_inputs(f["t_trim_K"].to_numpy(), f["t_env_K"].to_numpy(), 0.0, p.comfort)
+        t_air = f["t_air_K"].to_numpy()
+        a.append(np.column_stack([f["q_glaz_W"].to_numpy() / 1e3, f["t_amb_K"].to_numpy() - t_air]))
+        y.append(t_rad - t_air)
+    coef, *_ = np.linalg.lstsq(np.concatenate(a), np.concatenate(y), rcond=None)
+    return float(coef[0]), float(coef[1])

@@ -116,3 +116,35 @@ def cabin_comfort_inputs(t_trim_K, t_env_K, u_blow, p: ComfortParams):
     t_rad = p.trim_view_factor * np.asarray(t_trim_K, float) + (1.0 - p.trim_view_factor) * np.asarray(t_env_K, float)
     v = p.air_speed_min_m_s + p.air_speed_blow_m_s * np.asarray(u_blow, float)
     return t_rad, v
+
+
+NEUTRAL_BRACKET_C = (5.0, 40.0)  # the air temperatures a PMV-neutral target is sought in [degC]
+
+
+@numba.njit(cache=True)
+def neutral_air_scalar(dtr0, k_amb, t_amb, var, rh, met, clo):
+    """The air temperature [degC] at which PMV is zero when the mean radiant temperature is
+    ``t_air + dtr0 + k_amb (t_amb - t_air)`` (an automatic climate control's estimate of it from its
+    sun and ambient sensors), by bisection on :data:`NEUTRAL_BRACKET_C` to 1e-6 K; the bracket's
+    end if PMV keeps one sign across it."""
+    lo, hi = NEUTRAL_BRACKET_C
+    f_lo = pmv_scalar(lo, lo + dtr0 + k_amb * (t_amb - lo), var, rh, met, clo)
+    f_hi = pmv_scalar(hi, hi + dtr0 + k_amb * (t_amb - hi), var, rh, met, clo)
+    if f_lo >= 0.0:
+        return lo
+    if f_hi <= 0.0:
+        return hi
+    while hi - lo > 1e-6:
+        mid = 0.5 * (lo + hi)
+        if pmv_scalar(mid, mid + dtr0 + k_amb * (t_amb - mid), var, rh, met, clo) < 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def neutral_air_K(dt_rad0_K, k_amb, t_amb_K, air_speed_m_s, rh_pct, met, clo) -> float:
+    """:func:`neutral_air_scalar` in kelvin: the PMV-neutral cabin-air target of a comfort-equivalent
+    set-point, with the radiant estimate ``t_rad = t_air + dt_rad0_K + k_amb (t_amb_K - t_air)``."""
+    return ZERO_C_K + neutral_air_scalar(float(dt_rad0_K), float(k_amb), float(t_amb_K) - ZERO_C_K,
+                                         float(air_speed_m_s), float(rh_pct), float(met), float(clo))
