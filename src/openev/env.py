@@ -99,7 +99,8 @@ class ThermalEnv(gym.Env):
         x0, u_prev = self._loop.x, self._loop.u_prev
         self._loop.advance(k0, k1, u)
         x1 = self._loop.x
-        cost = float(stage_cost(np.stack([x0, x1])[None], u[None, None], u_prev, fc[:1], obs, self.weights)[0])
+        cost = float(stage_cost(np.stack([x0, x1])[None], u[None, None], u_prev, fc[:1], obs, self.weights,
+                                pmv_stride=1)[0])
         self._k = k1
         terminated = self._k >= self._n
         flows = {c: float(np.mean(v[k0:k1])) for c, v in self._loop.rec.items()}

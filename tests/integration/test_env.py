@@ -52,3 +52,26 @@ def test_evaluate_scores_the_example_controller(tmp_path, monkeypatch, capsys):
     assert np.isfinite(t.loc["yours", ["energy_kWh", "comfort_rmse"]].astype(float)).all()
     with pytest.raises(ValueError, match="module:factory"):
         evaluate.load_factory("no_colon_here")
+
+
+def test_the_reward_counts_the_comfort_of_the_step_it_scores():
+    """One step's cost includes PMV (and the fog margin) at the state it reaches: the MPC's horizon
+    evaluates PMV every other step, which a one-step window must not skip."""
+    from dataclasses import replace
+
+    from openev import plant
+    from openev.physics import comfort
+
+    costs = {}
+    for name, w in (("all", control.CostWeights()), ("no_pmv", replace(control.CostWeights(), pmv=0.0, pmv_viol=0.0))):
+        e = env.ThermalEnv("A", weights=w)
+        e.reset(seed=0)
+        _, _, _, _, info = e.step(np.full(5, 0.5))
+        costs[name], x1, d1, p, sc = info["cost"], e._loop.x, e._loop.d_all[0], e._loop.params, e._loop.scenario
+        e.close()
+    t_rad, v = comfort.cabin_comfort_inputs(x1[4], x1[6], 0.5, p.comfort)
+    pmv = comfort.pmv_ppd(x1[3], t_rad, v, plant.relative_humidity_pct(x1, d1), sc.met, sc.clo)[0][0]
+    w = control.CostWeights()
+    expected = w.pmv * pmv ** 2 + w.pmv_viol * max(abs(pmv) - p.guards.pmv_band, 0.0) ** 2
+    assert expected > 1.0  # a hot-soaked cabin ten seconds in
+    assert costs["all"] - costs["no_pmv"] == pytest.approx(expected, rel=1e-9)

@@ -65,9 +65,13 @@ def cost_params(p: PlantParams) -> tuple:
             p.reference)
 
 
-def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarray:
+def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights, pmv_stride: int = PMV_STRIDE) -> np.ndarray:
     """Cost J of each candidate: states ``xs[N, H+1, 8]``, commands ``us[N, H, 5]``, previous
-    command ``u_prev[5]`` or ``[N, 5]``, forecast ``d[H, 10]`` or ``[N, H, 10]``."""
+    command ``u_prev[5]`` or ``[N, 5]``, forecast ``d[H, 10]`` or ``[N, H, 10]``.  PMV (and the fog
+    margin) are evaluated on every ``pmv_stride``-th step and weighted by it: the MPC's horizon uses
+    :data:`PMV_STRIDE`, a single step (the environment's reward) must pass 1."""
+    if pmv_stride < 1:
+        raise ValueError(f"pmv_stride must be a positive integer, got {pmv_stride}")
     p, s = obs.params, obs.scenario
     b = p.battery
     x = xs[:, 1:]
@@ -84,14 +88,14 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights) -> np.ndarra
     # PMV on every other step (the cabin moves little in 10 s; PMV is the costliest term),
     # unclipped: beyond the +-3 ends of the scale it keeps growing, so a hot-soaked cabin
     # still shows the planner which way is better
-    xc, uc = x[:, PMV_STRIDE - 1::PMV_STRIDE], us[:, PMV_STRIDE - 1::PMV_STRIDE]
-    dc = np.broadcast_to(d, x.shape[:2] + d.shape[-1:])[:, PMV_STRIDE - 1::PMV_STRIDE]
+    xc, uc = x[:, pmv_stride - 1::pmv_stride], us[:, pmv_stride - 1::pmv_stride]
+    dc = np.broadcast_to(d, x.shape[:2] + d.shape[-1:])[:, pmv_stride - 1::pmv_stride]
     t_rad, v = comfort.cabin_comfort_inputs(xc[..., 4], xc[..., 6], uc[..., 1], p.comfort)
     pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, plant.relative_humidity_pct(xc, dc), s.met, s.clo)[0]
-    j_pmv = PMV_STRIDE * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
-    nf = FOG_STEPS // PMV_STRIDE  # the windshield over the next two minutes (fog builds in seconds; the shield guards it)
+    j_pmv = pmv_stride * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
+    nf = max(FOG_STEPS // pmv_stride, 1)  # the windshield over the next two minutes (fog builds in seconds; the shield guards it)
     fog = np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(xc[:, :nf], uc[:, :nf], dc[:, :nf], p), 0.0) ** 2
-    j_pmv[:, :nf] += PMV_STRIDE * w.fog * fog
+    j_pmv[:, :nf] += pmv_stride * w.fog * fog
     j += w.co2 * air.rebreathed_fraction(x[..., 5], p.air)
     j += w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
     u0 = np.broadcast_to(np.asarray(u_prev, dtype=float).reshape(-1, 1, N_U), (len(us), 1, N_U))
