@@ -8,14 +8,14 @@ its frame (the MPC logs its shield interventions and cost this way).
 =================  ==============================================================
 ``rule_based``     :class:`RuleBased`, rules R1-R8 (its module docstring); :func:`calibrate_radiant`
 ``forecast``       :class:`Forecaster`, the disturbance preview every MPC shares
-``cost``           :class:`CostWeights` and :func:`stage_cost`, the MPC's objective J
+``cost``           :class:`CostWeights`, :func:`stage_cost` (the MPC's objective J) and :func:`trajectory_cost` (J of an episode)
 ``shield``         :class:`Shield`, the auditable guards G1-G3
 ``mpc``            :class:`CEMMPC` over any prediction model, :class:`MPCConfig`
 ``open_loop``      :class:`ConstantController`
 =================  ==============================================================
 """
 
-from .cost import CostWeights, stage_cost
+from .cost import CostWeights, stage_cost, trajectory_cost
 from .forecast import Forecaster
 from .mpc import CEMMPC, MPCConfig, fresh_flow_floor, structured_proposals
 from .open_loop import ConstantController
@@ -23,4 +23,5 @@ from .rule_based import RuleBased, RuleBasedConfig, calibrate_radiant
 from .shield import Shield, ShieldConfig
 
 __all__ = ["CEMMPC", "ConstantController", "CostWeights", "Forecaster", "MPCConfig", "RuleBased", "RuleBasedConfig",
-           "Shield", "ShieldConfig", "calibrate_radiant", "fresh_flow_floor", "stage_cost", "structured_proposals"]
+           "Shield", "ShieldConfig", "calibrate_radiant", "fresh_flow_floor", "stage_cost", "structured_proposals",
+           "trajectory_cost"]

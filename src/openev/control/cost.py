@@ -65,11 +65,13 @@ def cost_params(p: PlantParams) -> tuple:
             p.reference)
 
 
-def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights, pmv_stride: int = PMV_STRIDE) -> np.ndarray:
+def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights, pmv_stride: int = PMV_STRIDE,
+               fog_steps: int = FOG_STEPS) -> np.ndarray:
     """Cost J of each candidate: states ``xs[N, H+1, 8]``, commands ``us[N, H, 5]``, previous
     command ``u_prev[5]`` or ``[N, 5]``, forecast ``d[H, 10]`` or ``[N, H, 10]``.  PMV (and the fog
     margin) are evaluated on every ``pmv_stride``-th step and weighted by it: the MPC's horizon uses
-    :data:`PMV_STRIDE`, a single step (the environment's reward) must pass 1."""
+    :data:`PMV_STRIDE`, a single step (the environment's reward) must pass 1; the fog margin on the
+    first ``fog_steps`` steps."""
     if pmv_stride < 1:
         raise ValueError(f"pmv_stride must be a positive integer, got {pmv_stride}")
     p, s = obs.params, obs.scenario
@@ -93,7 +95,7 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights, pmv_stride: 
     t_rad, v = comfort.cabin_comfort_inputs(xc[..., 4], xc[..., 6], uc[..., 1], p.comfort)
     pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, plant.relative_humidity_pct(xc, dc), s.met, s.clo)[0]
     j_pmv = pmv_stride * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
-    nf = max(FOG_STEPS // pmv_stride, 1)  # the windshield over the next two minutes (fog builds in seconds; the shield guards it)
+    nf = max(fog_steps // pmv_stride, 1)  # the windshield over the next two minutes (fog builds in seconds; the shield guards it)
     fog = np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(xc[:, :nf], uc[:, :nf], dc[:, :nf], p), 0.0) ** 2
     j_pmv[:, :nf] += pmv_stride * w.fog * fog
     j += w.co2 * air.rebreathed_fraction(x[..., 5], p.air)
@@ -102,3 +104,19 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights, pmv_stride: 
     du = np.diff(np.concatenate([u0, us], axis=1), axis=1)
     j += w.move * (du ** 2).sum(axis=2)
     return j.sum(axis=1) + j_pmv.sum(axis=1)
+
+
+def trajectory_cost(frame, scenario, params: PlantParams, w: CostWeights | None = None) -> float:
+    """The objective J of a realized episode: :func:`stage_cost` on its 1 s frame sampled at the
+    control instants (PMV and the fog margin at every one), the commands held over each control
+    step.  What the MPC minimises in prediction, scored on what happened: the one objective both
+    controllers' designs are judged by on development trips."""
+    from ..vocabulary import DISTURBANCES, INPUTS, STATES
+
+    k = np.arange(0, len(frame) - 1, int(CONTROL_DT_S))
+    xs = frame[list(STATES)].to_numpy()[np.append(k, len(frame) - 1)]
+    us = frame[list(INPUTS)].to_numpy()[k]
+    d = frame[list(DISTURBANCES)].to_numpy()[k]
+    obs = Observation(0.0, xs[0], np.zeros(4), d[0], us[0], scenario, params)
+    return float(stage_cost(xs[None], us[None], us[0], d, obs, w or CostWeights(), pmv_stride=1,
+                            fog_steps=len(k))[0])

@@ -113,7 +113,7 @@ def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
     """
     nominal = PlantParams()
     variant = split_variant(variant)[1]
-    if variant == "nominal":
+    if variant == "nominal" or variant.startswith("rb:"):  # rb: a rule-based configuration (experiments.baseline)
         return nominal, nominal
     path, _, fac = variant.partition("*")
     factor = float(fac)

@@ -25,6 +25,7 @@ import pandas as pd
 
 from .. import control, episode, fmu, metrics, models, paths, scenarios
 from ..params import PlantParams
+from . import baseline
 from .cache import atomic_write, cache_dir, cached, run_inputs, store
 from .plan import DESIGN_STEPS, FMU_EXPERIMENT, Run, plan, split_variant, variant_params
 
@@ -39,7 +40,7 @@ def _models():
 def make_controller(run: Run):
     """The controller of a run: the rule-based baseline, or the CEM-MPC over the run's prediction model and design step."""
     if run.controller == "rule_based":
-        return control.RuleBased()
+        return control.RuleBased(baseline.config_of(run.variant))
     if run.controller == "mpc":
         models = _models()
         if run.model not in models:
@@ -74,9 +75,11 @@ def _run_batch(runs: list[Run]) -> list[tuple[dict, pd.DataFrame]]:
         for pl in plants or ():
             pl.close()
     out = []
-    for run, (frame, kpi) in zip(runs, done):
+    for run, (frame, kpi), (_, cp) in zip(runs, done, pp):
         shield = frame["ctrl_shield"].fillna(0).to_numpy() if "ctrl_shield" in frame else np.zeros(len(frame))
-        out.append((asdict(run) | kpi | {"shield_pct": float(100.0 * np.mean(shield > 0)), "key": run.key()}, frame))
+        j = control.trajectory_cost(frame, sc.trip(run.seed), cp)  # the objective both designs are judged by
+        out.append((asdict(run) | kpi | {"shield_pct": float(100.0 * np.mean(shield > 0)), "objective_J": j,
+                                         "key": run.key()}, frame))
     return out
 
 
@@ -311,7 +314,7 @@ def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True, bac
 def tidy(df: pd.DataFrame) -> pd.DataFrame:
     """Long format: one row per run and metric (what ``results/runs/*.csv`` hold)."""
     ids = list(Run.__dataclass_fields__)
-    value_cols = list(metrics.ALL_METRICS) + ["shield_pct"]
+    value_cols = list(metrics.ALL_METRICS) + ["shield_pct", "objective_J"]
     long = df[ids + value_cols].melt(id_vars=ids, var_name="metric", value_name="value")
     return long.sort_values(ids + ["metric"], kind="stable").reset_index(drop=True)
 
@@ -395,5 +398,16 @@ def reproduce(experiments=("main", "ablation", "sensitivity", "heldout", FMU_EXP
     (``backend``/``scheduler``: see :func:`run_all`)."""
     out = {}
     for e in experiments:
+        if e == baseline.EXPERIMENT:  # adaptive: the coordinate search decides which runs come next
+            seen = []
+
+            def run(rs):
+                seen.append(run_all(rs, jobs, backend=backend, scheduler=scheduler))
+                return seen[-1]
+
+            baseline.search(run, list(scenarios.SCENARIOS))
+            ids = list(Run.__dataclass_fields__)
+            out[e] = write(e, pd.concat(seen).drop_duplicates(subset=ids, ignore_index=True))
+            continue
         out[e] = write(e, run_all(plan(e), jobs, backend=backend, scheduler=scheduler))
     return out
