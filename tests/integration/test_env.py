@@ -75,3 +75,17 @@ def test_the_reward_counts_the_comfort_of_the_step_it_scores():
     expected = w.pmv * pmv ** 2 + w.pmv_viol * max(abs(pmv) - p.guards.pmv_band, 0.0) ** 2
     assert expected > 1.0  # a hot-soaked cabin ten seconds in
     assert costs["all"] - costs["no_pmv"] == pytest.approx(expected, rel=1e-9)
+
+
+def test_an_episodes_objective_is_the_sum_of_the_environments_step_costs():
+    """control.trajectory_cost (how the baselines' designs are scored) is the return of the same
+    episode through the environment, negated."""
+    e = env.ThermalEnv("C")
+    e.reset(seed=2)
+    rb, total, done = control.RuleBased(), 0.0, False
+    while not done:
+        _, r, done, _, _ = e.step(rb.act(e.observation))
+        total -= r
+    frame, _ = e.episode_result()
+    assert control.trajectory_cost(frame, e._loop.scenario, e._loop.params) == pytest.approx(total, rel=1e-9)
+    e.close()

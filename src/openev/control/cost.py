@@ -109,7 +109,8 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights, pmv_stride: 
 def trajectory_cost(frame, scenario, params: PlantParams, w: CostWeights | None = None) -> float:
     """The objective J of a realized episode: :func:`stage_cost` on its 1 s frame sampled at the
     control instants (PMV and the fog margin at every one), the commands held over each control
-    step.  What the MPC minimises in prediction, scored on what happened: the one objective both
+    step, the first move from zero commands (where an episode starts); the sum of the environment's
+    step costs over the episode.  What the MPC minimises in prediction, scored on what happened: the one objective both
     controllers' designs are judged by on development trips."""
     from ..vocabulary import DISTURBANCES, INPUTS, STATES
 
@@ -117,6 +118,7 @@ def trajectory_cost(frame, scenario, params: PlantParams, w: CostWeights | None 
     xs = frame[list(STATES)].to_numpy()[np.append(k, len(frame) - 1)]
     us = frame[list(INPUTS)].to_numpy()[k]
     d = frame[list(DISTURBANCES)].to_numpy()[k]
-    obs = Observation(0.0, xs[0], np.zeros(4), d[0], us[0], scenario, params)
-    return float(stage_cost(xs[None], us[None], us[0], d, obs, w or CostWeights(), pmv_stride=1,
+    u_prev = np.zeros(N_U)  # what an episode starts from (openev.episode.EpisodeLoop)
+    obs = Observation(0.0, xs[0], np.zeros(4), d[0], u_prev, scenario, params)
+    return float(stage_cost(xs[None], us[None], u_prev, d, obs, w or CostWeights(), pmv_stride=1,
                             fog_steps=len(k))[0])
