@@ -226,7 +226,8 @@ class PhysicsModel:
         """
         x = np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (len(h), N_X)))
         out, q_first = np.empty_like(x), np.empty((2, len(x)))
-        _advance_rows(x, np.ascontiguousarray(h), compiled_params(self.params), self.LIMIT, self.substeps, self.dt,
+        # the packed inputs as they come (a fields-first view; the compiled loop reads any layout)
+        _advance_rows(x, np.asarray(h, dtype=float), compiled_params(self.params), self.LIMIT, self.substeps, self.dt,
                       self._w_charge, out, q_first)
         return out, (q_first[0], q_first[1])
 
