@@ -348,3 +348,15 @@ def test_the_comfort_target_replaces_the_set_point_and_its_radiant_model_is_cali
         frames.append(pd.DataFrame({"t_air_K": t_air, "t_trim_K": t_rad, "t_env_K": t_rad, "q_glaz_W": q,
                                     "t_amb_K": t_amb}))
     assert control.calibrate_radiant(frames) == pytest.approx((4.0, 0.1), rel=1e-9)
+
+
+def test_the_frozen_radiant_estimate_is_its_calibration_on_the_development_trips():
+    """R8's coefficients are what calibrate_radiant gives on the production default's development
+    trips of the six families (a change of the plant must recalibrate them)."""
+    from openev.control import rule_based
+    from openev.experiments import baseline
+
+    frames = [episode.run_episode(sc, control.RuleBased(), seed)[0] for sc in scenarios.SCENARIOS.values()
+              for seed in baseline.DEVELOPMENT_SEEDS]
+    a, b = control.calibrate_radiant(frames)
+    assert a == pytest.approx(rule_based.RAD_SUN_K_PER_KW, rel=0.01) and b == pytest.approx(rule_based.RAD_AMB, rel=0.01)

@@ -37,6 +37,12 @@ from ..physics import comfort, heatpump
 from ..units import c_to_k
 from ..vocabulary import CONTROL_DT_S, DISTURBANCES, Observation
 
+# R8's radiant estimate as calibrated (calibrate_radiant) on the production default's development
+# trips (the six families, seeds 100-104): it takes the RMS of t_rad - t_air from 12.9 K to 3.3 K;
+# an integration test recomputes it
+RAD_SUN_K_PER_KW = 21.3
+RAD_AMB = 0.536
+
 
 @dataclass
 class RuleBasedConfig:

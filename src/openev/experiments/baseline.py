@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from ..control import RuleBasedConfig
+from ..control.rule_based import RAD_AMB, RAD_SUN_K_PER_KW
 from ..units import c_to_k
 from .plan import DESIGN_SEEDS, Run
 
@@ -40,7 +41,8 @@ def _c(t):
 # fresh-air floor never goes below the production floor the MPC also keeps
 SEARCH: tuple[tuple[str, tuple[dict, ...]], ...] = (
     ("target", ({"comfort_target": False},)
-     + tuple({"comfort_target": True, "target_offset_K": o} for o in (-1.0, -0.5, 0.0, 0.5, 1.0))),
+     + tuple({"comfort_target": True, "rad_sun_K_per_kW": RAD_SUN_K_PER_KW, "rad_amb": RAD_AMB, "target_offset_K": o}
+             for o in (-1.0, -0.5, 0.0, 0.5, 1.0))),
     ("thermostat", tuple({"kp_per_K": kp, "ti_s": ti} for kp in (0.15, 0.25, 0.4) for ti in (150.0, 300.0, 600.0))),
     ("fresh_air", tuple({"fresh_min": f, "co2_on_ppm": on, "co2_off_ppm": on - 200.0}
                         for f in (0.2, 0.25, 0.3) for on in (900.0, 1100.0, 1300.0))),
