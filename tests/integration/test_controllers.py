@@ -90,8 +90,12 @@ def test_forecaster_is_seeded_and_exact_on_the_current_step():
     np.testing.assert_array_equal(a, b)
     assert a.shape == (f1.horizon, vocabulary.N_D)
     np.testing.assert_allclose(a[0], dist.iloc[600:610][list(vocabulary.DISTURBANCES)].mean())
-    end = f1.forecast(int(sc.duration_s) - 10)  # past the end: last block held
+    end = f1.forecast(int(sc.trip(3).duration_s) - 10)  # past the end: last block held
     assert np.isfinite(end).all()
+    held = control.Forecaster(persistence=True)  # the information-parity ablation: no preview
+    held.reset(sc, 3, dist)
+    p = held.forecast(600)
+    assert p.shape == a.shape and (p == a[0]).all()
     with pytest.raises(RuntimeError, match="reset"):
         control.Forecaster().forecast(0)
 

@@ -18,10 +18,12 @@ class Forecaster:
     with seeded errors that grow with lead time: traction power x (1 + e_p), e_p ~ N(0,
     ``p_rel``) per trip and lead-dependent; ambient + N(0, ``t_amb_K`` sqrt(lead / 1 h));
     irradiance x (1 + N(0, ``sun_rel``)).  Occupancy is known.  Past the end of the trip
-    the last value is held.
+    the last value is held.  With ``persistence`` the preview is only what is measured now, held
+    over the horizon (what a controller without a route or weather forecast knows).
     """
 
     horizon: int = 30
+    persistence: bool = False
     p_rel: float = 0.10
     t_amb_K: float = 1.0
     sun_rel: float = 0.10
@@ -44,6 +46,8 @@ class Forecaster:
         if self.blocks is None:
             raise RuntimeError("call reset(scenario, seed, disturbances) first")
         j0 = int(k0 // CONTROL_DT_S)
+        if self.persistence:
+            return np.repeat(self.blocks[j0][None], self.horizon, axis=0)
         idx = np.minimum(j0 + np.arange(self.horizon), len(self.blocks) - 1)
         f = self.blocks[idx].copy()
         lead = np.arange(self.horizon) * CONTROL_DT_S / S_PER_H

@@ -10,6 +10,7 @@ place): an interrupted sweep resumes where it stopped and never leaves a partial
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import sys
@@ -337,7 +338,12 @@ def provenance_path(experiment: str) -> Path:
 def provenance(experiment: str, csv_text: str) -> dict:
     """The inputs record of an experiment's CSV: the sha256 of each input its runs depend on
     (:func:`openev.experiments.cache.run_inputs`), of each scenario's definition, and of the CSV itself."""
-    runs = plan(experiment)
+    if experiment == baseline.EXPERIMENT:  # adaptive: its runs are the ones the search evaluated (the CSV's)
+        long = pd.read_csv(io.StringIO(csv_text), keep_default_na=False, dtype={"model": str})
+        ids = list(Run.__dataclass_fields__)
+        runs = [Run(**r) for r in long[ids].drop_duplicates().to_dict("records")]
+    else:
+        runs = plan(experiment)
     return {"experiment": experiment, "runs": len(runs),
             "inputs": run_inputs(fmu=experiment == FMU_EXPERIMENT),
             "scenarios": {s: scenarios.definition_digest(s) for s in sorted({r.scenario for r in runs})},
