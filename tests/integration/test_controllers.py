@@ -364,3 +364,26 @@ def test_the_frozen_radiant_estimate_is_its_calibration_on_the_development_trips
               for seed in baseline.DEVELOPMENT_SEEDS]
     a, b = control.calibrate_radiant(frames)
     assert a == pytest.approx(rule_based.RAD_SUN_K_PER_KW, rel=0.01) and b == pytest.approx(rule_based.RAD_AMB, rel=0.01)
+
+
+def test_a_controller_on_measured_signals_gets_a_converging_state_estimate():
+    """StateEstimated: the EKF on the nominal model, from the five noisy sensors, tracks the states
+    no sensor reads (pack core and surface apart, interior, envelope) after the first minutes."""
+    seen = []
+
+    class Recording(control.RuleBased):
+        def act(self, obs, forecast=None):
+            seen.append(obs.x.copy())
+            return super().act(obs, forecast)
+
+    sc = scenarios.get("C")
+    ctrl = control.StateEstimated(Recording(), models.Nominal(P))
+    frame, _ = episode.run_episode(sc, ctrl, 100)  # a development seed
+    est = np.array(seen)
+    true = frame[list(vocabulary.STATES)].to_numpy()[::10][:len(est)]
+    late = slice(60, None)  # after ten minutes
+    err = np.abs(est[late] - true[late])
+    assert err[:, 3].max() < 1.0 and err[:, 5].max() < 100.0  # measured: cabin air, CO2
+    assert np.median(err[:, 1]) < 1.0 and np.median(err[:, 2]) < 1.0  # core and surface, apart
+    assert np.median(err[:, 4]) < 2.0 and np.median(err[:, 6]) < 3.0  # interior and envelope: never measured
+    assert np.abs(est[0, 4] - true[0, 4]) > np.median(err[:, 4])  # it did converge from its first guess

@@ -12,16 +12,18 @@ its frame (the MPC logs its shield interventions and cost this way).
 ``shield``         :class:`Shield`, the auditable guards G1-G3
 ``mpc``            :class:`CEMMPC` over any prediction model, :class:`MPCConfig`
 ``open_loop``      :class:`ConstantController`
+``estimator``      :class:`ExtendedKalman`, :class:`StateEstimated`: a controller on measured signals
 =================  ==============================================================
 """
 
 from .cost import CostWeights, stage_cost, trajectory_cost
+from .estimator import ExtendedKalman, SensorNoise, StateEstimated
 from .forecast import Forecaster
 from .mpc import CEMMPC, MPCConfig, fresh_flow_floor, structured_proposals
 from .open_loop import ConstantController
 from .rule_based import RuleBased, RuleBasedConfig, calibrate_radiant
 from .shield import Shield, ShieldConfig
 
-__all__ = ["CEMMPC", "ConstantController", "CostWeights", "Forecaster", "MPCConfig", "RuleBased", "RuleBasedConfig",
-           "Shield", "ShieldConfig", "calibrate_radiant", "fresh_flow_floor", "stage_cost", "structured_proposals",
-           "trajectory_cost"]
+__all__ = ["CEMMPC", "ConstantController", "CostWeights", "ExtendedKalman", "Forecaster", "MPCConfig", "RuleBased",
+           "RuleBasedConfig", "SensorNoise", "Shield", "ShieldConfig", "StateEstimated", "calibrate_radiant",
+           "fresh_flow_floor", "stage_cost", "structured_proposals", "trajectory_cost"]
