@@ -536,6 +536,10 @@ def from_file(path) -> Scenario:
 
 
 SCENARIOS: dict[str, Scenario] = {k: from_file(SCENARIO_DIR / f"{k}.toml") for k in PAPER_KEYS}
+# the held-out families (issue 23): other TMY3 sites, a humid site, a single short cycle and a long
+# trip; no design step of either controller sees them (scored once, with the frozen designs)
+HELDOUT_DIR = SCENARIO_DIR / "heldout"
+HELDOUT_FILES: tuple[str, ...] = tuple(str(f) for f in sorted(HELDOUT_DIR.glob("*.toml")))
 
 
 def is_file_spec(spec: str) -> bool:

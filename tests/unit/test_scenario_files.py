@@ -196,3 +196,15 @@ def test_an_unreachable_ambient_band_is_an_error_not_a_silent_trip(tmp_path):
     sc = scenarios.get(str(write(tmp_path, text + "[family]\nday_window_d = 3\nt_start_C = [-30.0, -20.0]\n")))
     with pytest.raises(ValueError, match="no day in 200 draws"):
         sc.trip(0)
+
+
+def test_the_held_out_families_load_and_are_not_paper_scenarios():
+    assert len(scenarios.HELDOUT_FILES) == 6
+    keys = set()
+    for f in scenarios.HELDOUT_FILES:
+        sc = scenarios.get(f)
+        assert sc.family is not None and sc.key.startswith("HO_") and sc.key not in scenarios.SCENARIOS
+        keys.add(sc.key)
+    assert len(keys) == 6
+    sites = {scenarios.get(f).weather.site for f in scenarios.HELDOUT_FILES}
+    assert {"tampa", "chicago", "sterling", "san_francisco"} <= sites  # the bundled sites no paper scenario uses
