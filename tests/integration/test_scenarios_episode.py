@@ -22,16 +22,24 @@ def test_disturbances_deterministic_per_seed_and_different_across_seeds():
     s = scenarios.get("REAL_hot")
     a, b, c = s.disturbances(3), s.disturbances(3), s.disturbances(4)
     pd.testing.assert_frame_equal(a, b)
-    assert not np.allclose(a.t_amb_K, c.t_amb_K)
+    assert s.trip(3) != s.trip(4) and not a.equals(c)  # another seed drives another trip of the family
     np.testing.assert_array_equal(s.initial_state(3), s.initial_state(3))
     assert list(a.columns) == ["time_s", "speed_m_s", *vocabulary.DISTURBANCES]
 
 
 def test_real_scenarios_follow_tmy3_weather():
-    hot = scenarios.get("REAL_hot").disturbances(0)
-    cold = scenarios.get("REAL_cold").disturbances(0)
-    assert 305 < hot.t_amb_K.mean() < 312 and hot.i_sol_W_m2.mean() > 600
-    assert 245 < cold.t_amb_K.mean() < 256
+    """A seed's ambient is its trip's TMY3 window plus the seed's small weather noise, and starts
+    within the family's band (a hot afternoon, a cold morning)."""
+    from openev import data
+
+    for key, seed in (("REAL_hot", 0), ("REAL_cold", 0), ("REAL_cold", 5)):
+        sc = scenarios.get(key)
+        d, w = sc.disturbances(seed), sc.trip(seed).weather
+        tmy = data.weather_window(w.site, w.month, w.day, w.start_hour, float(len(d) - 1))
+        assert abs(d.t_amb_K.mean() - tmy.t_amb_K.mean()) < 2.0  # the noise: 0.5 K offset, 0.3 K fluctuation
+        assert abs(d.i_sol_W_m2.mean() / max(tmy.i_sol_W_m2.mean(), 1.0) - 1.0) < 0.15  # passing clouds: 5 %
+        lo, hi = sc.family.t_start_C
+        assert lo <= tmy.t_amb_K.iloc[0] - 273.15 <= hi
 
 
 def test_cycles_back_to_back():
