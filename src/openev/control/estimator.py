@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import PlantParams
+from ..physics import battery
 from ..vocabulary import N_X, Observation
 
 
@@ -47,12 +48,11 @@ PROCESS_STD = np.array([1e-5, 0.05, 0.1, 0.3, 0.1, 10.0, 0.2, 5e-5])
 
 
 def measurement_matrix(p: PlantParams) -> np.ndarray:
-    """``H[5, 8]``: the measured signals as linear functions of the state (the pack's capacity-weighted mean)."""
-    b = p.battery
-    a = b.c_core_J_K / (b.c_core_J_K + b.c_surf_J_K)
+    """``H[5, 8]``: the measured signals as linear functions of the state; the pack's row is
+    :func:`openev.physics.battery.mean_temperature`'s weights (it is linear without offset)."""
     h = np.zeros((5, N_X))
     h[0, 0] = 1.0
-    h[1, 1], h[1, 2] = a, 1.0 - a
+    h[1, 1], h[1, 2] = battery.mean_temperature(1.0, 0.0, p.battery), battery.mean_temperature(0.0, 1.0, p.battery)
     h[2, 3], h[3, 5], h[4, 7] = 1.0, 1.0, 1.0
     return h
 

@@ -133,14 +133,14 @@ class SciML:
         pre = nom._packed_inputs(u_t, d_t)  # [H, B, F]
         x = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(np.asarray(x0, dtype=float)), (pre.shape[1], n)))
         z = np.empty((len(x), n + u_t.shape[2] + d_t.shape[2]))  # the network's input [x, u, d]
-        bias = None if bias is None else np.ascontiguousarray(np.broadcast_to(bias, x.shape), dtype=float)
+        bias = None if bias is None else np.atleast_2d(np.asarray(bias, dtype=float))  # one row, or one per row
         pv, q_first = compiled_params(nom.params), np.empty((2, len(x)))
         xs = np.empty((len(x), u_seq.shape[1] + 1, n))
         xs[:, 0] = x
         for k in range(u_seq.shape[1]):
             z[:, :n], z[:, n:n + N_U], z[:, n + N_U:] = x, u_t[k], d_t[k]
-            _advance_rows(x, pre[k], pv, nom.LIMIT, nom.substeps, nom.dt, nom._w_charge, x_next := np.empty_like(x),
-                          q_first)
+            x_next = np.empty_like(x)
+            _advance_rows(x, pre[k], pv, nom.LIMIT, nom.substeps, nom.dt, nom._w_charge, x_next, q_first)
             x = self._correct(x_next, self._forward(z), q_first[0], q_first[1], bias)
             xs[:, k + 1] = x
         return xs
