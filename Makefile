@@ -100,17 +100,17 @@ $(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
 
 # closed-loop experiments: cached runs (.cache/runs) -> results/runs/<experiment>.csv; they
 # need the trained prediction models of notebook 07, and notebooks 09-11 read them
-RUNS := results/runs/main.csv results/runs/ablation.csv results/runs/sensitivity.csv results/runs/heldout.csv \
+RUNS := results/runs/main.csv results/runs/pareto.csv results/runs/ablation.csv results/runs/sensitivity.csv results/runs/heldout.csv \
         results/runs/fmu.csv
 # (a stamp per experiment records that its CSV is up to date: openev leaves an unchanged CSV's
 # mtime alone, so notebooks 09-11 do not rerun, and the stamp keeps make from asking again)
-$(NB_STAMPS)/runs_%.done: $(NB_STAMPS)/07_surrogates.done $(SRC) | $(STAMP)
+$(NB_STAMPS)/runs_%.done: $(NB_STAMPS)/07_surrogates.done $(SRC) results/design_freeze.json | $(STAMP)
 	$(VENV)/bin/openev reproduce $* $(RUN_BACKEND)
 	@touch $@
 results/runs/%.csv: $(NB_STAMPS)/runs_%.done ;
 .SECONDARY: $(patsubst results/runs/%.csv,$(NB_STAMPS)/runs_%.done,$(RUNS))  # stamps, not intermediates
 
-$(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv results/runs/heldout.csv
+$(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv results/runs/pareto.csv results/runs/heldout.csv
 $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
 $(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
 # notebook 08 also reads the committed results/runs/design.csv and design_check.csv, which only `make design` rewrites
@@ -123,8 +123,8 @@ $(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv results/runs/fmu.csv
 
 experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
 
-design: $(NB_STAMPS)/07_surrogates.done | $(STAMP)  ## how the MPC was chosen: design steps and the +-20 % check on development seeds -> results/runs/design*.csv
-	$(VENV)/bin/openev reproduce design design_check $(RUN_BACKEND)
+design: $(NB_STAMPS)/07_surrogates.done | $(STAMP)  ## both designs on development seeds: the baseline's tuning (frozen in results/design_freeze.json), the MPC's steps and +-20 % check -> results/runs/{baseline_design,design,design_check}.csv
+	$(VENV)/bin/openev reproduce baseline_design design design_check $(RUN_BACKEND)
 	rm -f $(NB_STAMPS)/08_controllers.done
 
 notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)

@@ -82,16 +82,19 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("run", help="run one closed-loop episode and print its KPIs")
     p.add_argument("--scenario", required=True, metavar="KEY|FILE",
                    help="a paper scenario (A, C, D, E, REAL_hot, REAL_cold) or the path of a scenario file (*.toml)")
-    p.add_argument("--controller", default="mpc", choices=["mpc", "rule_based"])
+    p.add_argument("--controller", default="mpc", choices=["mpc", "rule_based", "rule_based_tuned"],
+                   help="the MPC, the rule-based production default or the baseline tuned by `make design`")
     p.add_argument("--model", default="sciml", help="prediction model of the MPC")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--variant", default="nominal",
-                   help="'nominal', '<subsystem.field>*<factor>', 'design:<step>' or 'design:<step>@<subsystem.field>*<factor>'")
+                   help="'nominal', '<subsystem.field>*<factor>', 'design:<step>', 'design:<step>@<subsystem.field>*<factor>', "
+                        "'rb:<json of rule-based settings>', 'mpc:comfort*<factor>', 'mpc:persistence' or 'mpc:estimated'")
     p.add_argument("--trajectory-dir", default=None, help="also write the 1 s frame here (csv.gz)")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("reproduce", help="run (or take from the cache) the paper's closed-loop experiments")
-    p.add_argument("experiments", nargs="*", default=["main", "ablation", "sensitivity", "heldout", "fmu"],
-                   help="main, ablation, sensitivity, heldout, fmu (default: these five; design and design_check: make design)")
+    p.add_argument("experiments", nargs="*", default=["main", "pareto", "ablation", "sensitivity", "heldout", "fmu"],
+                   help="main, pareto, ablation, sensitivity, heldout, fmu (default: these six, the evaluation of the "
+                        "frozen design); baseline_design, design and design_check: make design")
     p.add_argument("--jobs", default=None, help="parallel workers, a positive integer (default $JOBS or all cores)")
     p.add_argument("--backend", default="loky", choices=["loky", "dask"],
                    help="local processes (loky, default) or a Dask cluster (dask); results are byte-identical")

@@ -540,6 +540,7 @@ SCENARIOS: dict[str, Scenario] = {k: from_file(SCENARIO_DIR / f"{k}.toml") for k
 # trip; no design step of either controller sees them (scored once, with the frozen designs)
 HELDOUT_DIR = SCENARIO_DIR / "heldout"
 HELDOUT_FILES: tuple[str, ...] = tuple(str(f) for f in sorted(HELDOUT_DIR.glob("*.toml")))
+HELDOUT: dict[str, Scenario] = {sc.key: sc for sc in map(from_file, HELDOUT_FILES)}
 
 
 def is_file_spec(spec: str) -> bool:
@@ -548,16 +549,16 @@ def is_file_spec(spec: str) -> bool:
 
 
 def get(spec: str) -> Scenario:
-    """The scenario named ``spec``: a key of :data:`SCENARIOS` or the path of a scenario file."""
+    """The scenario named ``spec``: a key of :data:`SCENARIOS` or :data:`HELDOUT`, or the path of a scenario file."""
     if isinstance(spec, Scenario):
         return spec
     if is_file_spec(spec):
         return from_file(spec)
     try:
-        return SCENARIOS[spec]
+        return SCENARIOS[spec] if spec in SCENARIOS else HELDOUT[spec]
     except KeyError:
-        raise KeyError(f"unknown scenario {spec!r}; choose one of {list(SCENARIOS)} or give the path of a "
-                       "scenario file (*.toml)") from None
+        raise KeyError(f"unknown scenario {spec!r}; choose one of {list(SCENARIOS)}, a held-out family of "
+                       f"{list(HELDOUT)}, or give the path of a scenario file (*.toml)") from None
 
 
 def definition_digest(spec: str) -> str:

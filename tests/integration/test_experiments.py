@@ -17,21 +17,46 @@ P = PlantParams()
 
 
 def test_plans_have_the_papers_sizes():
-    assert len(ex.plan("main")) == 6 * 15 * 2
-    assert len(ex.plan("ablation")) == 6 * 3 * 5
-    assert len(ex.plan("sensitivity")) == 6 * 2 * 2 * (len(ex.SENSITIVITY_PARAMS) + len(ex.SENSITIVITY_GUARDS))
+    trio = {"rule_based", "rule_based_tuned", "mpc"}
+    main = ex.plan("main")
+    assert len(main) == 6 * 15 * 3 and {r.controller for r in main} == trio
+    assert len(ex.plan("ablation")) == 6 * 3 * 5 + 6 * len(ex.INFO_SEEDS) * len(ex.INFO_VARIANTS)
+    sens = ex.plan("sensitivity")
+    assert len(sens) == 6 * len(ex.SENSITIVITY_SEEDS) * 2 * len(ex.SENSITIVITY_VARIANTS)
+    assert {r.controller for r in sens} == {"rule_based_tuned", "mpc"}  # the paper's comparison
+    pareto = ex.plan("pareto")
+    assert len(pareto) == 6 * len(ex.PARETO_SEEDS) * (len(ex.PARETO_OFFSETS_K) + len(ex.PARETO_COMFORT_SCALES))
     held = ex.plan("heldout")
-    assert len(held) == 3 * len(ex.HELDOUT_SEEDS) + len(ex.MAIN_SEEDS) and {r.scenario for r in held} == {"D"}
-    fresh = set(ex.HELDOUT_SEEDS)
-    assert not fresh & (set(ex.MAIN_SEEDS) | set(ex.DESIGN_SEEDS) | set(ex.ABLATION_SEEDS) | set(ex.SENSITIVITY_SEEDS))
-    prior = [r for r in held if r.variant == f"design:{ex.HELDOUT_PRIOR}"]  # on the fresh and the evaluation seeds
-    assert {r.seed for r in prior} == fresh | set(ex.MAIN_SEEDS)
-    assert list(ex.DESIGN_STEPS)[-2] == ex.HELDOUT_PRIOR  # the design just before the last step
+    assert len(held) == 6 * 3 * len(ex.HELDOUT_SEEDS) and {r.scenario for r in held} == set(scenarios.HELDOUT)
+    assert not {r.scenario for r in held} & set(scenarios.SCENARIOS)  # other families than the design's
+    # the design's seeds, the sensitivity's and the evaluation's never meet
+    assert not set(ex.SENSITIVITY_SEEDS) & (set(ex.MAIN_SEEDS) | set(ex.DESIGN_SEEDS))
+    assert not set(ex.DESIGN_SEEDS) & set(ex.MAIN_SEEDS)
+    assert {r.seed for e in ex.EVALUATION for r in ex.plan(e)} & set(ex.DESIGN_SEEDS) == set()
     fmu = ex.plan("fmu")
-    assert len(fmu) == 6 * 2 and {r.seed for r in fmu} == set(ex.FMU_SEEDS)
-    assert set(ex.EXPERIMENTS) == {"main", "ablation", "sensitivity", "design", "design_check", "heldout", "fmu"}
+    assert len(fmu) == 6 * 3 and {r.seed for r in fmu} == set(ex.FMU_SEEDS)
+    assert set(ex.EXPERIMENTS) == {"main", "pareto", "ablation", "sensitivity", "design", "design_check", "heldout", "fmu"}
+    assert set(ex.EVALUATION) == set(ex.EXPERIMENTS) - {"design", "design_check"}
     with pytest.raises(ValueError, match="unknown experiment"):
         ex.plan("everything")
+
+
+def test_controller_variants():
+    assert ex.split_variant("mpc:comfort*0.5") == (None, "nominal") and ex.variant_params("mpc:estimated") == (P, P)
+    assert ex.mpc_variant("mpc:comfort*2") == ("comfort", 2.0) and ex.mpc_variant("mpc:persistence") == ("persistence", 1.0)
+    for bad in ("mpc:comfort", "mpc:estimated*2", "mpc:magic"):
+        with pytest.raises(ValueError, match="unknown MPC variant"):
+            ex.mpc_variant(bad)
+    assert ex.controller_variant("battery.r0_ref_ohm*0.8") == "" and ex.controller_variant("design:plain@x*0.8") == "plain"
+    assert ex.controller_variant("mpc:persistence") == "mpc:persistence"
+    mpc = runner.make_controller(ex.Run("t", "A", "mpc", "sciml", "mpc:comfort*0.5", 100))
+    w = control.CostWeights()
+    assert (mpc.cfg.weights.pmv, mpc.cfg.weights.pmv_viol, mpc.cfg.weights.energy) == (0.5 * w.pmv, 0.5 * w.pmv_viol, w.energy)
+    assert isinstance(runner.make_controller(ex.Run("t", "A", "mpc", "sciml", "mpc:estimated", 100)), control.StateEstimated)
+    tuned = runner.make_controller(ex.Run("t", "A", "rule_based_tuned", "", ex.offset_variant(0.5), 100)).cfg
+    assert tuned == dataclasses.replace(ex.freeze.tuned_config(), target_offset_K=0.5)
+    with pytest.raises(ValueError, match="unknown controller"):
+        runner.make_controller(ex.Run("t", "A", "fuzzy", "", "nominal", 100))
 
 
 def test_variants_perturb_the_plant_or_the_controller_never_both():
@@ -138,10 +163,10 @@ def test_batches_group_mpc_runs_that_can_decide_together():
         assert 1 <= len(t) <= ex.MAX_BATCH
         assert len({(r.scenario, r.controller, r.model) for r in t}) == 1
         assert t[0].controller == "mpc" or len(t) == 1
-        assert len({ex.split_variant(r.variant)[0] for r in t}) == 1  # one MPC design per batch
+        assert len({ex.controller_variant(r.variant) for r in t}) == 1  # one MPC design per batch
     # at most MAX_BATCH runs and MAX_BATCH_MEMBER_S simulated seconds, in near-equal chunks per group
     cap = {s: max(1, min(ex.MAX_BATCH, int(runner.MAX_BATCH_MEMBER_S // runner._duration(s)))) for s in scenarios.SCENARIOS}
-    for experiment, per_group in (("main", 15), ("sensitivity", 22), ("design_check", 22)):
+    for experiment, per_group in (("main", 15), ("sensitivity", 22 * len(ex.SENSITIVITY_SEEDS)), ("design_check", 22)):
         for sc in scenarios.SCENARIOS:
             sizes = sorted(len(t) for t in tasks if t[0].experiment == experiment and t[0].controller == "mpc"
                            and t[0].scenario == sc and ex.split_variant(t[0].variant)[0] in (None, "selected"))

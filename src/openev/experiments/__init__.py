@@ -33,22 +33,30 @@ not depend on its batch.  On a cluster::
 
 Experiments
 -----------
-``main``         shielded Sci-ML MPC and rule-based, six scenarios x 15 seeds, paired by seed
-``ablation``     the same MPC with each of the five prediction models, six scenarios x 3 seeds
+``main``         shielded Sci-ML MPC, the tuned rule-based baseline and its production default, six
+                 scenario families x 15 seeds, paired by seed
+``pareto``       the energy-comfort fronts: the tuned baseline with its comfort target shifted
+                 (:data:`PARETO_OFFSETS_K`), the MPC with its comfort weight scaled
+                 (:data:`PARETO_COMFORT_SCALES`), evaluation seeds 0-4
+``ablation``     the same MPC with each of the five prediction models, six scenarios x 3 seeds, and
+                 the information-parity ablation (no preview; a state estimate from noisy sensors),
+                 seeds 0-4
 ``sensitivity``  +-20 % one at a time on the plant parameters that matter and on the shield's
-                 guard margins, controllers designed on the nominal set, six scenarios x 1 seed
+                 guard margins, controllers designed on the nominal set, six families x fresh
+                 seeds 300-301 (neither a design step nor the evaluation drew them)
 ``design``       how the MPC was chosen, on development seeds 100-104 (disjoint from the
                  evaluation seeds): each step of :data:`DESIGN_STEPS` adds one design choice,
                  variant ``design:<step>``; not part of ``make reproduce`` (``make design``)
 ``design_check`` the last three design steps under every +-20 % variant of ``sensitivity`` on
                  development seed 100 (variant ``design:<step>@<variant>``): the robustness
                  check made before the evaluation runs; also ``make design``
-``heldout``      the cell that prompted the last design step (the long mixed trip D), on
-                 seeds 200-229 that no design step saw: rule-based, the paper's MPC and the
-                 design before the last step (``design:heat_floor``, also on the evaluation
-                 seeds, where it was first run)
+``heldout``      the six held-out families (other TMY3 sites, a humid site, a single US06 and a
+                 long trip; :data:`openev.scenarios.HELDOUT`) that no design step saw, 15 seeds,
+                 the three controllers, scored once with the frozen designs
 ``fmu``          both controllers closing the loop on the independent C plant (the FMU,
                  stepped with FMPy), six scenarios x seed 0; its cache key adds the C sources
+``baseline_design`` the tuning of the rule-based baseline (:mod:`.baseline`) on the development
+                 seeds; ``make design`` runs it first and freezes both designs (:mod:`.freeze`)
 ``<experiment>.inputs.json`` beside each ``results/runs/<experiment>.csv`` records the sha256 of
 every input its runs depend on and of the CSV itself; gate G13 fails when they are not the
 current ones (:func:`provenance_problems`).
@@ -58,25 +66,34 @@ from .analysis import gains, seed_spread, sensitivity_cells, statistics
 from .cache import cache_dir, code_version
 from .plan import (
                    ABLATION_SEEDS,
+                   CONTROLLERS,
                    DESIGN_CHECK_SEEDS,
                    DESIGN_CHECK_STEPS,
                    DESIGN_SEEDS,
                    DESIGN_STEPS,
+                   EVALUATION,
                    EXPERIMENTS,
                    FACTORS,
                    FIRST_WEIGHTS,
                    FMU_EXPERIMENT,
                    FMU_SEEDS,
-                   HELDOUT_PRIOR,
-                   HELDOUT_SCENARIO,
                    HELDOUT_SEEDS,
+                   INFO_SEEDS,
+                   INFO_VARIANTS,
                    MAIN_SEEDS,
                    MODELS,
+                   PARETO_COMFORT_SCALES,
+                   PARETO_OFFSETS_K,
+                   PARETO_SEEDS,
+                   RULE_BASED,
                    SENSITIVITY_GUARDS,
                    SENSITIVITY_PARAMS,
                    SENSITIVITY_SEEDS,
                    SENSITIVITY_VARIANTS,
                    Run,
+                   controller_variant,
+                   mpc_variant,
+                   offset_variant,
                    parameter_value,
                    plan,
                    split_variant,
@@ -99,9 +116,11 @@ from .runner import (
                    write,
 )
 
-__all__ = ["ABLATION_SEEDS", "DESIGN_CHECK_SEEDS", "DESIGN_CHECK_STEPS", "DESIGN_SEEDS", "DESIGN_STEPS",
-           "EXPERIMENTS", "FACTORS", "FIRST_WEIGHTS", "FMU_EXPERIMENT", "FMU_SEEDS", "HELDOUT_PRIOR",
-           "HELDOUT_SCENARIO", "HELDOUT_SEEDS", "MAIN_SEEDS", "MAX_BATCH", "MODELS", "RUNS_DIR", "Run",
+__all__ = ["ABLATION_SEEDS", "CONTROLLERS", "DESIGN_CHECK_SEEDS", "DESIGN_CHECK_STEPS", "DESIGN_SEEDS", "DESIGN_STEPS",
+           "EVALUATION", "EXPERIMENTS", "FACTORS", "FIRST_WEIGHTS", "FMU_EXPERIMENT", "FMU_SEEDS", "HELDOUT_SEEDS",
+           "INFO_SEEDS", "INFO_VARIANTS", "MAIN_SEEDS", "MAX_BATCH", "MODELS", "PARETO_COMFORT_SCALES",
+           "PARETO_OFFSETS_K", "PARETO_SEEDS", "RULE_BASED", "RUNS_DIR", "Run", "controller_variant", "mpc_variant",
+           "offset_variant",
            "SENSITIVITY_GUARDS", "SENSITIVITY_PARAMS", "SENSITIVITY_SEEDS", "SENSITIVITY_VARIANTS", "batches",
            "cache_dir", "code_version", "execute", "execute_batch", "gains", "load", "make_controller",
            "parameter_value", "plan", "provenance", "provenance_path", "provenance_problems", "reproduce", "run_all",

@@ -7,9 +7,10 @@ import pandas as pd
 from .. import metrics
 
 
-def gains(df: pd.DataFrame, by=("scenario",), candidate=("mpc", "sciml")) -> pd.DataFrame:
-    """Per-seed paired gains [%] of a candidate over the rule-based controller."""
-    base = df[df.controller == "rule_based"]
+def gains(df: pd.DataFrame, by=("scenario",), candidate=("mpc", "sciml"), baseline="rule_based_tuned") -> pd.DataFrame:
+    """Per-seed paired gains [%] of a candidate over a rule-based controller (by default the tuned
+    baseline, the paper's comparison; ``baseline="rule_based"``: the production default)."""
+    base = df[df.controller == baseline]
     cand = df[(df.controller == candidate[0]) & (df.model == candidate[1])]
     keys = list(by) + ["seed"]
     m = base.merge(cand, on=keys + ["variant"] if "variant" not in by else keys, suffixes=("_rb", "_c"))

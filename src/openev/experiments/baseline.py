@@ -62,16 +62,19 @@ def variant_of(cfg: RuleBasedConfig) -> str:
     return PREFIX + json.dumps(diff, sort_keys=True) if diff else "nominal"
 
 
-def config_of(variant: str) -> RuleBasedConfig:
-    """:func:`variant_of` inverted (``"nominal"`` and plant variants: the production default)."""
+def config_of(variant: str, base: RuleBasedConfig | None = None) -> RuleBasedConfig:
+    """The settings a variant gives the controller whose own settings are ``base`` (default: the
+    production default): ``base`` with the fields of ``rb:<json>`` replaced; ``"nominal"`` and plant
+    variants leave ``base`` as it is.  For the production default, :func:`variant_of` inverted."""
+    base = base or RuleBasedConfig()
     if not variant.startswith(PREFIX):
-        return RuleBasedConfig()
+        return base
     fields = {f.name for f in dataclasses.fields(RuleBasedConfig)}
     changes = json.loads(variant.removeprefix(PREFIX))
     unknown = sorted(set(changes) - fields)
     if unknown:
         raise ValueError(f"rule-based variant {variant!r}: unknown field {unknown[0]!r}")
-    return RuleBasedConfig(**changes)
+    return dataclasses.replace(base, **changes)
 
 
 def runs_of(cfg: RuleBasedConfig, scenario_keys) -> list[Run]:

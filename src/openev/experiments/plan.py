@@ -19,7 +19,22 @@ from .cache import code_version
 
 MAIN_SEEDS = tuple(range(15))
 ABLATION_SEEDS = tuple(range(3))
-SENSITIVITY_SEEDS = (0,)
+# the +-20 % study runs on fresh seeds of every family: neither a design step nor the evaluation drew them
+SENSITIVITY_SEEDS = (300, 301)
+# the energy-comfort fronts and the information-parity ablation: the first five evaluation seeds
+PARETO_SEEDS = tuple(range(5))
+INFO_SEEDS = tuple(range(5))
+# the controllers: the production default of the rule-based baseline, the baseline tuned on the
+# development seeds (experiments.baseline, frozen in results/design_freeze.json), and the MPC
+CONTROLLERS = ("rule_based", "rule_based_tuned", "mpc")
+RULE_BASED = ("rule_based", "rule_based_tuned")
+# the MPC's comfort weight (pmv and pmv_viol of CostWeights) scaled for the fronts; the tuned
+# baseline's comfort target shifted [K]
+PARETO_COMFORT_SCALES = (0.5, 2.0)
+PARETO_OFFSETS_K = (-1.0, -0.5, 0.5, 1.0)
+# the information-parity ablation: no preview (a persistence forecast), and a state estimate from
+# noisy sensors (control.estimator) instead of the true state
+INFO_VARIANTS = ("mpc:persistence", "mpc:estimated")
 MODELS = ("nominal", "blackbox", "koopman", "sciml", "oracle")
 SENSITIVITY_PARAMS = ("cabin.c_air_J_K", "cabin.c_trim_J_K", "cabin.h_forced_W_m2K_per_m_s", "body.tau_glazing",
                       "heat_pump.cop_cool_ref", "heat_pump.cop_heat_ref", "battery.r0_ref_ohm",
@@ -65,23 +80,26 @@ DESIGN_STEPS = {
 }
 DESIGN_CHECK_STEPS = ("grad_80", "heat_floor", "selected")
 DESIGN_CHECK_SEEDS = DESIGN_SEEDS[:1]
-# the last design step was prompted by an evaluation run; its cell is confirmed on fresh seeds
-HELDOUT_SCENARIO = "D"
-HELDOUT_PRIOR = "heat_floor"  # the design before the last step
-HELDOUT_SEEDS = tuple(range(200, 230))
+# the held-out families (scenarios.HELDOUT): no design step of either controller saw them
+HELDOUT_SEEDS = MAIN_SEEDS
 # the closed loop on the independent C plant (FMI 2.0, stepped with FMPy): both controllers, every scenario
 FMU_EXPERIMENT = "fmu"
 FMU_SEEDS = (0,)
-EXPERIMENTS = ("main", "ablation", "sensitivity", "design", "design_check", "heldout", FMU_EXPERIMENT)
+EXPERIMENTS = ("main", "pareto", "ablation", "sensitivity", "design", "design_check", "heldout", FMU_EXPERIMENT)
+# what `make reproduce` runs, on the design frozen by `make design` (experiments.freeze)
+EVALUATION = ("main", "pareto", "ablation", "sensitivity", "heldout", FMU_EXPERIMENT)
 
 
 @dataclass(frozen=True)
 class Run:
     experiment: str
     scenario: str
-    controller: str  # "rule_based" or "mpc"
+    controller: str  # one of CONTROLLERS
     model: str  # prediction model of the MPC ("" for the rule-based controller)
-    variant: str  # "nominal", "<subsystem.field>*<factor>", "design:<step>" or "design:<step>@<subsystem.field>*<factor>"
+    # "nominal", "<subsystem.field>*<factor>", "design:<step>", "design:<step>@<subsystem.field>*<factor>",
+    # "rb:<json>" (rule-based settings changed from the controller's own), "mpc:comfort*<factor>",
+    # "mpc:persistence" or "mpc:estimated"
+    variant: str
     seed: int
 
     def key(self) -> str:
@@ -89,18 +107,43 @@ class Run:
         (with the C plant's sources for the ``fmu`` experiment)."""
         blob = (json.dumps(asdict(self), sort_keys=True) + scenarios.definition_digest(self.scenario)
                 + code_version(fmu=self.experiment == FMU_EXPERIMENT))
+        if self.controller == "rule_based_tuned":  # the frozen design is an input of its runs
+            from .freeze import tuned_config
+
+            blob += repr(tuned_config())
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
 def split_variant(variant: str) -> tuple[str | None, str]:
     """(design step or None, parameter variant) of a run's variant: ``"design:grad_80@battery.r0_ref_ohm*0.8"``
     -> ``("grad_80", "battery.r0_ref_ohm*0.8")``, ``"design:plain"`` -> ``("plain", "nominal")``."""
+    if variant.startswith("mpc:"):
+        mpc_variant(variant)  # checks it
+        return None, "nominal"
     if not variant.startswith("design:"):
         return None, variant
     step, _, params = variant.removeprefix("design:").partition("@")
     if step not in DESIGN_STEPS:
         raise ValueError(f"unknown design step {step!r}; choose one of {list(DESIGN_STEPS)}")
     return step, params or "nominal"
+
+
+def mpc_variant(variant: str) -> tuple[str, float]:
+    """(kind, factor) of an MPC variant: ``"mpc:comfort*0.5"`` -> ``("comfort", 0.5)``,
+    ``"mpc:persistence"`` -> ``("persistence", 1.0)``."""
+    kind, _, fac = variant.removeprefix("mpc:").partition("*")
+    if kind not in ("comfort", "persistence", "estimated") or (kind == "comfort") != bool(fac):
+        raise ValueError(f"unknown MPC variant {variant!r}; choose mpc:comfort*<factor>, mpc:persistence or "
+                         "mpc:estimated")
+    return kind, float(fac) if fac else 1.0
+
+
+def controller_variant(variant: str) -> str:
+    """The part of a run's variant that changes the controller (what lock-step members must share):
+    ``"mpc:<...>"``, ``"rb:<...>"`` or the design step; ``""`` for a plant variant or ``"nominal"``."""
+    if variant.startswith(("mpc:", "rb:")):
+        return variant
+    return split_variant(variant)[0] or ""
 
 
 def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
@@ -113,7 +156,7 @@ def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
     """
     nominal = PlantParams()
     variant = split_variant(variant)[1]
-    if variant == "nominal" or variant.startswith("rb:"):  # rb: a rule-based configuration (experiments.baseline)
+    if variant == "nominal" or variant.startswith(("rb:", "mpc:")):  # controller variants
         return nominal, nominal
     path, _, fac = variant.partition("*")
     factor = float(fac)
@@ -128,14 +171,20 @@ def variant_params(variant: str) -> tuple[PlantParams, PlantParams]:
 def plan(experiment: str) -> list[Run]:
     """Every run of an experiment (one of :data:`EXPERIMENTS`)."""
     keys = list(scenarios.SCENARIOS)
+    trio = (("rule_based", ""), ("rule_based_tuned", ""), ("mpc", "sciml"))
     if experiment == "main":
-        return [Run("main", s, c, m, "nominal", seed) for s in keys for seed in MAIN_SEEDS
-                for c, m in (("rule_based", ""), ("mpc", "sciml"))]
+        return [Run("main", s, c, m, "nominal", seed) for s in keys for seed in MAIN_SEEDS for c, m in trio]
+    if experiment == "pareto":  # the fronts' other points (their nominal points are main's)
+        return ([Run("pareto", s, "rule_based_tuned", "", offset_variant(o), seed) for o in PARETO_OFFSETS_K
+                 for s in keys for seed in PARETO_SEEDS]
+                + [Run("pareto", s, "mpc", "sciml", f"mpc:comfort*{f:g}", seed) for f in PARETO_COMFORT_SCALES
+                   for s in keys for seed in PARETO_SEEDS])
     if experiment == "ablation":
-        return [Run("ablation", s, "mpc", m, "nominal", seed) for s in keys for seed in ABLATION_SEEDS for m in MODELS]
+        return ([Run("ablation", s, "mpc", m, "nominal", seed) for s in keys for seed in ABLATION_SEEDS for m in MODELS]
+                + [Run("ablation", s, "mpc", "sciml", v, seed) for v in INFO_VARIANTS for s in keys for seed in INFO_SEEDS])
     if experiment == "sensitivity":
         return [Run("sensitivity", s, c, m, v, seed) for v in SENSITIVITY_VARIANTS for s in keys for seed in SENSITIVITY_SEEDS
-                for c, m in (("rule_based", ""), ("mpc", "sciml"))]
+                for c, m in trio[1:]]
     if experiment == "design":
         return ([Run("design", s, "rule_based", "", "nominal", seed) for s in keys for seed in DESIGN_SEEDS]
                 + [Run("design", s, "mpc", "sciml", f"design:{step}", seed) for step in DESIGN_STEPS
@@ -146,14 +195,16 @@ def plan(experiment: str) -> list[Run]:
                 + [Run("design_check", s, "mpc", "sciml", f"design:{step}@{v}", seed) for step in DESIGN_CHECK_STEPS
                    for v in SENSITIVITY_VARIANTS for s in keys for seed in DESIGN_CHECK_SEEDS])
     if experiment == "heldout":
-        sc, prior = HELDOUT_SCENARIO, f"design:{HELDOUT_PRIOR}"
-        return ([Run("heldout", sc, c, m, v, seed) for seed in HELDOUT_SEEDS
-                 for c, m, v in (("rule_based", "", "nominal"), ("mpc", "sciml", "nominal"), ("mpc", "sciml", prior))]
-                + [Run("heldout", sc, "mpc", "sciml", prior, seed) for seed in MAIN_SEEDS])
+        return [Run("heldout", s, c, m, "nominal", seed) for s in scenarios.HELDOUT for seed in HELDOUT_SEEDS
+                for c, m in trio]
     if experiment == FMU_EXPERIMENT:
-        return [Run(FMU_EXPERIMENT, s, c, m, "nominal", seed) for s in keys for seed in FMU_SEEDS
-                for c, m in (("rule_based", ""), ("mpc", "sciml"))]
+        return [Run(FMU_EXPERIMENT, s, c, m, "nominal", seed) for s in keys for seed in FMU_SEEDS for c, m in trio]
     raise ValueError(f"unknown experiment {experiment!r}; choose one of {list(EXPERIMENTS)}")
+
+
+def offset_variant(offset_K: float) -> str:
+    """The run variant of the tuned baseline with its comfort target shifted by ``offset_K``."""
+    return "rb:" + json.dumps({"target_offset_K": float(offset_K)})
 
 
 def parameter_value(variant: str) -> float:

@@ -9,6 +9,7 @@ place): an interrupted sweep resumes where it stopped and never leaves a partial
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import io
 import json
@@ -26,9 +27,10 @@ import pandas as pd
 
 from .. import control, episode, fmu, metrics, models, paths, scenarios
 from ..params import PlantParams
-from . import baseline
+from . import baseline, freeze
 from .cache import atomic_write, cache_dir, cached, run_inputs, store
-from .plan import DESIGN_STEPS, FMU_EXPERIMENT, Run, plan, split_variant, variant_params
+from .plan import (CONTROLLERS, DESIGN_STEPS, EVALUATION, FMU_EXPERIMENT, Run, controller_variant, mpc_variant, plan,
+                   split_variant, variant_params)
 
 RUNS_DIR = paths.RUNS
 
@@ -39,17 +41,27 @@ def _models():
 
 
 def make_controller(run: Run):
-    """The controller of a run: the rule-based baseline, or the CEM-MPC over the run's prediction model and design step."""
+    """The controller of a run: the rule-based baseline (its production default, or tuned as frozen
+    by ``make design``), or the CEM-MPC over the run's prediction model and design step (a
+    ``mpc:comfort*f`` variant scales its comfort weights; ``mpc:estimated`` hands it an extended
+    Kalman filter's estimate from noisy sensors instead of the true state)."""
     if run.controller == "rule_based":
         return control.RuleBased(baseline.config_of(run.variant))
+    if run.controller == "rule_based_tuned":
+        return control.RuleBased(baseline.config_of(run.variant, freeze.tuned_config()))
     if run.controller == "mpc":
         models = _models()
         if run.model not in models:
             raise ValueError(f"unknown prediction model {run.model!r}; choose one of {list(models)}")
         step = split_variant(run.variant)[0]
         cfg = control.MPCConfig() if step is None else DESIGN_STEPS[step]
-        return control.CEMMPC(models[run.model], cfg)
-    raise ValueError(f"unknown controller {run.controller!r}; choose rule_based or mpc")
+        kind, factor = mpc_variant(run.variant) if run.variant.startswith("mpc:") else ("", 1.0)
+        if kind == "comfort":
+            w = cfg.weights
+            cfg = dataclasses.replace(cfg, weights=dataclasses.replace(w, pmv=w.pmv * factor, pmv_viol=w.pmv_viol * factor))
+        mpc = control.CEMMPC(models[run.model], cfg)
+        return control.StateEstimated(mpc, models["nominal"]) if kind == "estimated" else mpc
+    raise ValueError(f"unknown controller {run.controller!r}; choose one of {list(CONTROLLERS)}")
 
 
 def execute(run: Run, trajectory_dir: Path | None = None) -> dict:
@@ -66,7 +78,8 @@ def _run_batch(runs: list[Run]) -> list[tuple[dict, pd.DataFrame]]:
     sc = scenarios.get(runs[0].scenario)
     pp = [variant_params(r.variant) for r in runs]
     ctrls = [make_controller(r) for r in runs]
-    fcs = [control.Forecaster(horizon=control.MPCConfig().horizon) for _ in runs]
+    fcs = [control.Forecaster(horizon=control.MPCConfig().horizon, persistence=r.variant == "mpc:persistence")
+           for r in runs]
     # the fmu experiment closes the loop on the independent C plant (one FMU instance per run)
     plants = [fmu.FMUPlant(p) for p, _ in pp] if runs[0].experiment == FMU_EXPERIMENT else None
     try:
@@ -117,8 +130,7 @@ def batches(runs: list[Run], size: int = MAX_BATCH) -> list[list[Run]]:
     tasks = []
     for r in runs:
         if r.controller == "mpc":
-            design = split_variant(r.variant)[0] or ""
-            groups.setdefault((r.experiment, r.scenario, r.model, design), []).append(r)
+            groups.setdefault((r.experiment, r.scenario, r.model, controller_variant(r.variant)), []).append(r)
         else:
             tasks.append([r])
     for (_, scenario, _, _), g in groups.items():
@@ -344,8 +356,11 @@ def provenance(experiment: str, csv_text: str) -> dict:
         runs = [Run(**r) for r in long[ids].drop_duplicates().to_dict("records")]
     else:
         runs = plan(experiment)
-    return {"experiment": experiment, "runs": len(runs),
-            "inputs": run_inputs(fmu=experiment == FMU_EXPERIMENT),
+    inputs = run_inputs(fmu=experiment == FMU_EXPERIMENT)
+    if experiment in EVALUATION:  # run on the frozen design
+        inputs = inputs | {"design_freeze": hashlib.sha256(freeze.FREEZE_PATH.read_bytes()).hexdigest()
+                           if freeze.FREEZE_PATH.is_file() else "missing"}
+    return {"experiment": experiment, "runs": len(runs), "inputs": inputs,
             "scenarios": {s: scenarios.definition_digest(s) for s in sorted({r.scenario for r in runs})},
             "csv_sha256": hashlib.sha256(csv_text.encode()).hexdigest()}
 
@@ -398,11 +413,15 @@ def load(experiment: str) -> pd.DataFrame:
     return wide
 
 
-def reproduce(experiments=("main", "ablation", "sensitivity", "heldout", FMU_EXPERIMENT),
+def reproduce(experiments=EVALUATION,
               jobs: int | None = None, backend: str = "loky", scheduler: str | None = None) -> dict[str, Path]:
     """Run (or take from the cache) every experiment and write ``results/runs/<name>.csv``
     (``backend``/``scheduler``: see :func:`run_all`)."""
     out = {}
+    frozen = freeze.problems() if set(experiments) & set(EVALUATION) else []
+    if frozen:
+        raise RuntimeError("the evaluation runs on the frozen design, and it changed: " + "; ".join(frozen)
+                           + " (run `make design` first)")
     for e in experiments:
         if e == baseline.EXPERIMENT:  # adaptive: the coordinate search decides which runs come next
             seen = []
@@ -411,9 +430,10 @@ def reproduce(experiments=("main", "ablation", "sensitivity", "heldout", FMU_EXP
                 seen.append(run_all(rs, jobs, backend=backend, scheduler=scheduler))
                 return seen[-1]
 
-            baseline.search(run, list(scenarios.SCENARIOS))
+            tuned, _ = baseline.search(run, list(scenarios.SCENARIOS))
             ids = list(Run.__dataclass_fields__)
             out[e] = write(e, pd.concat(seen).drop_duplicates(subset=ids, ignore_index=True))
+            print(f"the tuned baseline, frozen in {freeze.write(tuned)}: {baseline.variant_of(tuned)}", flush=True)
             continue
         out[e] = write(e, run_all(plan(e), jobs, backend=backend, scheduler=scheduler))
     return out
