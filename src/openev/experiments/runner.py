@@ -29,8 +29,18 @@ from .. import control, episode, fmu, metrics, models, paths, scenarios
 from ..params import PlantParams
 from . import baseline, freeze
 from .cache import atomic_write, cache_dir, cached, run_inputs, store
-from .plan import (CONTROLLERS, DESIGN_STEPS, EVALUATION, FMU_EXPERIMENT, Run, controller_variant, mpc_variant, plan,
-                   split_variant, variant_params)
+from .plan import (
+    CONTROLLERS,
+    DESIGN_STEPS,
+    EVALUATION,
+    FMU_EXPERIMENT,
+    Run,
+    controller_variant,
+    mpc_variant,
+    plan,
+    split_variant,
+    variant_params,
+)
 
 RUNS_DIR = paths.RUNS
 
