@@ -17,7 +17,8 @@
 # Then the road load against the BMW i3's EPA label, and the battery's charge-current limit
 # and aging severity.
 #
-# Outputs: `results/tables/tab03_scenarios.{csv,tex}`, `results/figures/fig01_scenarios.{pdf,png}`,
+# Outputs: `results/tables/tab03_scenarios.{csv,tex}`, `results/tables/tab03c_heldout_families.{csv,tex}`,
+# `results/figures/fig01_scenarios.{pdf,png}`,
 # `results/figures/fig02_open_loop.{pdf,png}`, `results/tables/tab03b_roadload.{csv,tex}`,
 # `results/figures/fig02b_battery_limits.{pdf,png}`, `results/values/plant.tex`.
 
@@ -37,11 +38,18 @@ table = derived.scenario_table()  # reader names: cycles in driving order, weath
 table["duration_min"] = table.duration_s / 60.0
 report.save_table(
     table, "tab03_scenarios",
-    display=table[["label", "cycles", "duration_min", "weather", "n_occ", "t_air0_C", "t_batt0_C", "clo"]],
-    formats={"duration_min": ".0f", "t_air0_C": ".0f", "t_batt0_C": ".0f", "clo": ".1f"}, raw_latex=("cycles", "weather"),
-    tex_columns={"label": "Scenario", "cycles": "Cycles", "duration_min": "Duration [min]", "weather": "Weather",
-                 "n_occ": "Occ.", "t_air0_C": r"$T_{cab,0}$ [$^\circ$C]", "t_batt0_C": r"$T_{batt,0}$ [$^\circ$C]",
-                 "clo": "clo"},
+    display=table[["label", "cycles", "weather", "t_air0_C", "t_batt0_C", "clo", "family"]],
+    formats={"t_air0_C": ".0f", "t_batt0_C": ".0f", "clo": ".1f"}, raw_latex=("cycles", "weather", "family"),
+    tex_columns={"label": "Scenario", "cycles": "Base trip", "weather": "Base weather",
+                 "t_air0_C": r"$T_{cab,0}$ [$^\circ$C]", "t_batt0_C": r"$T_{batt,0}$ [$^\circ$C]",
+                 "clo": "clo", "family": "What a seed draws"},
+)
+# the held-out families: no design step of either controller saw them
+held_table = derived.scenario_table(list(scenarios.HELDOUT))
+report.save_table(
+    held_table, "tab03c_heldout_families", display=held_table[["label", "weather", "family"]],
+    raw_latex=("weather", "family"),
+    tex_columns={"label": "Held-out family", "weather": "Base weather", "family": "What a seed draws"},
 )
 table
 

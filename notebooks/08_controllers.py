@@ -9,19 +9,22 @@
 # ---
 
 # %% [markdown]
-# # 08 — Controllers in closed loop: rule-based vs shielded Sci-ML CEM-MPC
-# Scenario E (US06 + HWFET + US06 at 42 degC with a hot cabin and a hot pack), seed 0, on the
-# Python plant: states, commands, the split of the one heat-pump capacity between cabin and
-# pack, and the shield's interventions. Both controllers see the same disturbances; the MPC
-# gets the shared forecaster's preview.
+# # 08 — Controllers in closed loop: the tuned rule-based baseline vs shielded Sci-ML CEM-MPC
+# Scenario E (a hot-soaked US06/HWFET trip at 42 degC), seed 0, on the Python plant: states,
+# commands, the split of the one heat-pump capacity between cabin and pack, and the shield's
+# interventions. The rule-based controller is the baseline as tuned on the development seeds
+# (`results/design_freeze.json`). Both see the same disturbances; the MPC gets the shared
+# forecaster's preview.
 #
-# The second part shows how the MPC was chosen, on development seeds disjoint from the
-# evaluation seeds: `results/runs/design.csv` and `design_check.csv` (`make design`, not rerun
-# by `make reproduce`).
+# The second part shows how both designs were chosen, on development seeds disjoint from the
+# evaluation seeds: `results/runs/baseline_design.csv`, `design.csv` and `design_check.csv`
+# (`make design`, not rerun by `make reproduce`).
 #
 # Outputs: `results/figures/fig08_closed_loop.{pdf,png}`, `results/tables/tab09_closed_loop_E.{csv,tex}`,
 # `results/tables/tab10c_mpc_design.{csv,tex}`, `results/tables/tab10d_design_check.{csv,tex}`,
-# `results/values/{controllers,design,design_check}.tex`.
+# `results/figures/fig08b_baseline_search.{pdf,png}`, `results/tables/tab10k_baseline_search.{csv,tex}`,
+# `results/tables/tab10l_baseline_settings.{csv,tex}`,
+# `results/values/{controllers,design,design_check,baseline_design}.tex`.
 
 # %%
 import matplotlib.pyplot as plt
@@ -29,6 +32,7 @@ import pandas as pd
 
 from openev import control, derived, episode, metrics, models, report, scenarios
 from openev import experiments as ex
+from openev.experiments import freeze
 from openev.params import PlantParams
 from openev.units import k_to_c
 
@@ -36,7 +40,7 @@ P = PlantParams()
 SC, SEED = scenarios.get("E"), 0
 predictors = models.load_all(P)
 cfg = control.MPCConfig()
-runs = {"rule-based": control.RuleBased(), "Sci-ML MPC": control.CEMMPC(predictors["sciml"], cfg)}
+runs = {"rule-based": control.RuleBased(freeze.tuned_config()), "Sci-ML MPC": control.CEMMPC(predictors["sciml"], cfg)}
 frames, kpis = {}, {}
 for label, ctrl in runs.items():
     frames[label], kpis[label] = episode.run_episode(SC, ctrl, SEED, params=P,
@@ -132,3 +136,35 @@ chk = derived.design_check(ex.load("design_check"))
 report.write_rendered(chk.outputs)
 print(chk.frames["grad_80_not_positive"][["variant", "scenario", "metric", "gain_pct"]].to_string(index=False))
 chk.frames["tab10d_design_check"]
+
+
+# %% [markdown]
+# ## How the rule-based baseline was tuned (development seeds 100-104)
+# The same budget as the MPC's design, on the same development seeds: a coordinate search over
+# six groups of its settings (comfort target, thermostat gains, fresh-air floor and CO2 trigger,
+# pump idle, battery thresholds, capacity split), twice, each candidate scored by the objective
+# J the MPC minimises, evaluated on the realised trip, relative to the production default's, and
+# averaged over the six families (`openev.experiments.baseline`).  The table replays the search
+# from the committed runs; the choice is the one frozen in `results/design_freeze.json`.
+
+# %%
+if not (ex.RUNS_DIR / "baseline_design.csv").is_file():
+    raise FileNotFoundError("results/runs/baseline_design.csv is missing: run `make design`")
+bsd = derived.baseline_search(ex.load("baseline_design"))
+report.write_rendered(bsd.outputs)
+bsd.frames["tab10l_baseline_settings"]
+
+# %%
+hist = bsd.frames["history"]
+fig, ax = report.figure(1, 1, height_in=2.6)
+ax.plot(range(len(hist)), hist.score, ".", color="0.5", ms=4, label="candidate")
+ch = hist[hist.chosen]
+ax.plot(ch.index, ch.score, "o", color="C0", ms=5, label="chosen in its group")
+ax.step(ch.index, ch.score.cummin(), where="post", color="C0", lw=0.8)
+ax.axhline(1.0, color="k", lw=0.6, ls=":")
+ax.set(xlabel="candidate (in search order)", ylabel="score $J/J_{default}$", ylim=(None, min(1.6, hist.score.max() * 1.05)))
+ax.legend(fontsize=7)
+ax.grid(alpha=0.3)
+fig.tight_layout()
+report.save_figure(fig, "fig08b_baseline_search")
+bsd.frames["values:baseline_design"]

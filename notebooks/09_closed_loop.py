@@ -9,27 +9,31 @@
 # ---
 
 # %% [markdown]
-# # 09 — Main result: shielded Sci-ML MPC vs rule-based, six scenarios x 15 seeds
-# Paired by seed (same disturbances and forecasts for both controllers). For each of the
-# 30 scenario x metric pairs: the mean gain over the rule-based controller, a paired
-# two-sided Wilcoxon signed-rank test, the rank-biserial correlation, and Holm's correction
-# over the 30 (pingouin). Reads `results/runs/main.csv` (`make experiments`).
+# # 09 — Main result: shielded Sci-ML MPC vs the tuned rule-based baseline, six families x 15 seeds
+# Each seed of a family is a different trip (day and start hour in the family's season window or
+# tolerance band, cycles, traffic, occupants, SOC, soak). Paired by seed (same trip, disturbances and
+# forecasts for every controller). For each of the 30 scenario x metric pairs: the mean gain over
+# the tuned baseline, a paired two-sided Wilcoxon signed-rank test, the rank-biserial correlation,
+# and Holm's correction over the 30 (pingouin); the production default is a second row. Then the
+# between-seed spread, the energy-comfort fronts and the comparison at equal comfort, the held-out
+# families, and what the MPC does differently (from the runs' trajectories).  Reads
+# `results/runs/{main,pareto,heldout}.csv` (`make experiments`).
 #
-# Outputs: `results/tables/tab10_main_gains.{csv,tex}`, `results/tables/tab10b_main_kpis.{csv,tex}`,
-# `results/tables/tab10e_heldout.{csv,tex}`, `results/figures/fig09_main_gains.{pdf,png}`,
-# `results/figures/fig09b_baseline_proposal.{pdf,png}`,
-# `results/values/closed_loop.tex`, `results/values/heldout.tex`, `results/values/closed_loop_prior.tex`.
-# Every table and macro that follows from the runs alone comes from `openev.derived` (gate G13
-# re-derives them from the committed runs and compares).
+# Outputs: `results/tables/tab10_main_gains`, `tab10b_main_kpis`, `tab10g_magnitudes`, `tab10h_spread`,
+# `tab10i_fronts`, `tab10j_equal_comfort`, `tab10e_heldout`, `tab10m_mechanism` (`.csv`, `.tex`);
+# `results/figures/fig09_main_gains`, `fig09c_fronts`, `fig09d_heldout` (`.pdf`, `.png`);
+# `results/values/{closed_loop,pareto,heldout,mechanism}.tex`.  Every table and macro that follows from
+# the runs alone comes from `openev.derived` (gate G13 re-derives them from the committed runs).
 
 # %%
 import numpy as np
 import pandas as pd
 
-from openev import control, derived, episode, metrics, report, scenarios
+from openev import derived, mechanism, metrics, report, scenarios
 from openev import experiments as ex
 from openev.params import PlantParams
 
+P = PlantParams()
 runs = ex.load("main")
 main = derived.closed_loop(runs)  # tables and macros from the committed runs alone (G13 re-derives them)
 report.write_rendered(main.outputs)
@@ -37,10 +41,11 @@ g, st = main.frames["gains"], main.frames["tab10_main_gains"]
 st
 
 # %%
-main.frames["tab10b_main_kpis"]
+main.frames["tab10g_magnitudes"]
 
 # %%
 order = list(scenarios.SCENARIOS)
+g_default = ex.gains(runs, baseline="rule_based")
 fig, axes = report.figure(2, 3, height_in=4.8)
 axes = axes.ravel()
 for i, (ax, m) in enumerate(zip(axes, metrics.GAIN_METRICS)):
@@ -51,94 +56,109 @@ for i, (ax, m) in enumerate(zip(axes, metrics.GAIN_METRICS)):
     ax.axhline(0, color="k", lw=0.8)
     means = [d.mean() for d in data]
     ax.scatter(np.arange(1, len(order) + 1), means, color=["C0" if v > 0 else "C3" for v in means], zorder=3, s=10)
-    ax.set(title=metrics.LABELS[m], ylabel="gain over rule-based [%]" if i % 3 == 0 else "")
+    dm = [g_default[(g_default.metric == m) & (g_default.scenario == s)].gain_pct.mean() for s in order]
+    ax.scatter(np.arange(1, len(order) + 1), dm, marker="x", color="0.4", zorder=3, s=12)
+    ax.set(title=metrics.LABELS[m], ylabel="gain over the tuned baseline [%]" if i % 3 == 0 else "")
     ax.tick_params(axis="x", rotation=45)
     ax.grid(alpha=0.3)
 axes[-1].axis("off")
-axes[-1].text(0.0, 0.5, f"shielded Sci-ML MPC vs rule-based,\n{len(ex.MAIN_SEEDS)} paired seeds per scenario\n\n"
-              "boxes: per-seed gains\ndots: means (red: negative)", va="center", fontsize=7)
+axes[-1].text(0.0, 0.5, f"shielded Sci-ML MPC vs the tuned\nrule-based baseline, {len(ex.MAIN_SEEDS)} paired trips\n"
+              "per family\n\nboxes: per-seed gains\ndots: means (red: not positive)\n"
+              "crosses: mean gain over the\nproduction default", va="center", fontsize=7)
 fig.tight_layout()
 report.save_figure(fig, "fig09_main_gains")
 
+# %% [markdown]
+# ## Seeds that differ: the between-seed spread
+# Coefficient of variation (sample standard deviation over the mean) of every KPI across the 15
+# trips of each family, per controller.
+
 # %%
-main.frames["values:closed_loop"]
+main.frames["tab10h_spread"]
 
 # %% [markdown]
-# ## The loss that prompted the last design step, and fresh seeds
-# The design before the last step (`heat_floor`, without the baseline proposal) was the one
-# first evaluated on these seeds; its runs are in `results/runs/heldout.csv` (`make
-# experiments`).  Its one per-seed loss, on the long mixed trip's energy, prompted the last
-# step, so the evaluation seeds are no longer blind to that step.  The same file therefore
-# holds both designs and the rule-based controller on 30 seeds (200-229) that no design step
-# saw, on that scenario and every metric.
+# ## Equal comfort: the energy-comfort fronts
+# The tuned baseline over a sweep of its comfort-target offset, the MPC over a sweep of its comfort
+# weight (`results/runs/pareto.csv`; the nominal points are the main runs), seed means over
+# evaluation seeds 0-4.  The energy saved at equal comfort is the tuned baseline's front,
+# interpolated at the MPC's PMV RMS, minus the MPC's energy; the comfort gained at equal energy is
+# the front's PMV RMS at the MPC's energy minus the MPC's (blank where the MPC's point lies outside
+# the range the front spans).
 
 # %%
-P = PlantParams()
+par = derived.pareto(runs, ex.load("pareto"))
+report.write_rendered(par.outputs)
+fr = par.frames["fronts"]
+fig, axes = report.figure(2, 3, height_in=4.8)
+for ax, sc in zip(axes.ravel(), order):
+    f = fr[fr.scenario == sc]
+    for c, style, label in (("rule_based_tuned", "o-", "tuned baseline (target offset)"),
+                            ("mpc", "s-", "MPC (comfort weight)")):
+        pts = f[f.controller == c].sort_values("comfort_rmse")
+        ax.plot(pts.comfort_rmse, pts.energy_kWh, style, ms=3, lw=0.9, label=label)
+        nominal = pts[pts.knob == (0.0 if c != "mpc" else 1.0)]
+        ax.plot(nominal.comfort_rmse, nominal.energy_kWh, style[0], ms=7, mfc="none", color=ax.lines[-1].get_color())
+    d = f[f.controller == "rule_based"]
+    ax.plot(d.comfort_rmse, d.energy_kWh, "x", color="0.3", ms=6, label="production default")
+    ax.set(title=scenarios.get(sc).label, xlabel="PMV RMS", ylabel="energy [kWh]")
+    ax.grid(alpha=0.3)
+axes.ravel()[0].legend(fontsize=6)
+fig.suptitle(f"energy-comfort fronts, means over seeds {min(ex.PARETO_SEEDS)}-{max(ex.PARETO_SEEDS)} "
+             "(open markers: the evaluated designs)", fontsize=8)
+fig.tight_layout()
+report.save_figure(fig, "fig09c_fronts")
+par.frames["tab10j_equal_comfort"]
+
+# %% [markdown]
+# ## Held-out families, scored once with the frozen designs
+# Humid Tampa afternoons, Chicago winter mornings, Sterling summer afternoons, mild San Francisco
+# mornings, a single US06 on a hot Golden afternoon and a six-to-nine-cycle Sterling summer trip:
+# sites, climates and trip lengths no design step of either controller saw.
+
+# %%
 held = ex.load("heldout")
-SCEN, PRIOR, METRIC = ex.HELDOUT_SCENARIO, f"design:{ex.HELDOUT_PRIOR}", "energy_kWh"
-ho = derived.heldout(runs, held)
+ho = derived.heldout(held)
 report.write_rendered(ho.outputs)
-prior_gain, sel_gain = ho.frames["prior_gain"].gain_pct, ho.frames["selected_gain"].gain_pct
-rb_eval = runs[(runs.scenario == SCEN) & (runs.controller == "rule_based")]
-sd_loss = int(prior_gain.idxmin())
-# the loss seed's trajectories under both designs, re-run (each checked against its committed run)
-close = {}
-for name, variant, committed in (("heat_floor", PRIOR, held), ("selected", "nominal", runs)):
-    r = ex.Run("main", SCEN, "mpc", "sciml", variant, sd_loss)
-    (frame, k), = episode.run_episodes(scenarios.get(SCEN), [ex.make_controller(r)], [sd_loss],
-                                       forecasters=[control.Forecaster(horizon=control.MPCConfig().horizon)])
-    row = committed[(committed.scenario == SCEN) & (committed.controller == "mpc") & (committed.variant == variant)
-                    & (committed.seed == sd_loss)]
-    assert len(row) == 1 and abs(k[METRIC] / float(row[METRIC].iloc[0]) - 1.0) < 1e-9, name
-    close[name] = frame
-rb_frame, rb_k = episode.run_episode(scenarios.get(SCEN), control.RuleBased(), sd_loss)
-assert abs(rb_k[METRIC] / float(rb_eval[rb_eval.seed == sd_loss][METRIC].iloc[0]) - 1.0) < 1e-9
+gh = ho.frames["gains"]
+hkeys = list(scenarios.HELDOUT)
+fig, ax = report.figure(1, 1, height_in=2.8)
+w = 0.15
+for j, m in enumerate(metrics.GAIN_METRICS):
+    means = [gh[(gh.scenario == s) & (gh.metric == m)].gain_pct.mean() for s in hkeys]
+    ax.bar(np.arange(len(hkeys)) + (j - 2) * w, means, w, label=metrics.LABELS[m])
+ax.axhline(0, color="k", lw=0.8)
+ax.set_xticks(range(len(hkeys)), [scenarios.get(s).label for s in hkeys], rotation=20, fontsize=7)
+ax.set(ylabel="mean gain over the tuned baseline [%]")
+ax.legend(fontsize=6, ncol=3)
+ax.grid(alpha=0.3, axis="y")
+fig.tight_layout()
+report.save_figure(fig, "fig09d_heldout")
 ho.frames["tab10e_heldout"]
 
+# %% [markdown]
+# ## Mechanism: what the MPC does differently
+# From the 1 s trajectories of the main runs on seeds 0-4 (the run cache; re-run and checked
+# against the committed KPIs where it is missing): the cabin air it holds after the pull-down, the
+# mean of each command, the heat moved at the cabin and at the pack, and the capacity split.
 
 # %%
-def sigma_cab(f):
-    req = (1.0 - f.s_batt) * f.cop * f.p_comp_W * P.heat_pump.eta_cab
-    return np.where(req > 1.0, f.q_cab_hvac_W.abs() / np.maximum(req, 1.0), np.nan)
-
-
-def smooth(a):
-    """One-minute running mean of a 1 s series."""
-    return pd.Series(np.asarray(a, dtype=float)).rolling(60, min_periods=1).mean()
-
-
-mid = {}
-fig, axes = report.figure(2, 2, height_in=4.4, sharex=True)
-axes = axes.ravel()
-reader = {"heat_floor": "MPC before the baseline proposal", "selected": "MPC with it (the paper's)"}
-for f, name, ls in ((close["heat_floor"], "heat_floor", "--"), (close["selected"], "selected", "-"),
-                    (rb_frame, "rule_based", ":")):
-    t = f.time_s.to_numpy() / 60.0
-    w = (f.time_s >= P.guards.pulldown_s) & (f.time_s <= 0.5 * f.time_s.max())
-    sig = sigma_cab(f)
-    mid[name] = {"comp": f.u_comp[w].mean(), "blow": f.u_blow[w].mean(), "share": f.s_batt[w].mean(),
-                 "sigma": float(np.nanmean(sig[w.to_numpy()]))}
-    label = "rule-based" if name == "rule_based" else \
-        f"{reader[name]}, energy gain {(prior_gain if name == 'heat_floor' else sel_gain)[sd_loss]:+.1f} %"
-    for i, (ax, y, title) in enumerate(zip(axes, (f.u_comp, f.u_blow, f.s_batt, sig),
-                                           ("compressor command", "blower command", "pack share $s_{batt}$",
-                                            r"cabin-side delivery $\sigma_{cab}$"))):
-        ax.plot(t, smooth(y), ls, lw=1.0, label=label)
-        ax.set(title=title, xlabel="time [min]" if i >= 2 else "")
-        ax.grid(alpha=0.3)
-for ax in axes:
-    ax.axvspan(P.guards.pulldown_s / 60.0, 0.5 * t.max(), color="0.9", zorder=0)
-axes[0].legend(fontsize=6)
-fig.suptitle(f"{scenarios.get(SCEN).label}, seed {sd_loss} (1-min means; shaded: pull-down end to mid-trip)")
-fig.tight_layout()
-report.save_figure(fig, "fig09b_baseline_proposal")
-p_, s_, r_ = mid["heat_floor"], mid["selected"], mid["rule_based"]
-
-
-report.write_values("closed_loop_prior", {  # from the re-run trajectories (the macros from the runs: heldout.tex)
-    "PriorCompMid": (p_["comp"], ".2f"), "SelectedCompMid": (s_["comp"], ".2f"),
-    "PriorBlowMid": (p_["blow"], ".2f"), "SelectedBlowMid": (s_["blow"], ".2f"),
-    "PriorShareMid": (p_["share"], ".3f"), "SelectedShareMid": (s_["share"], ".3f"),
-    "PriorSigmaMid": (p_["sigma"], ".2f"), "SelectedSigmaMid": (s_["sigma"], ".2f"),
-    "RuleBasedCompMid": (r_["comp"], ".2f"), "RuleBasedBlowMid": (r_["blow"], ".2f")})
-pd.DataFrame(mid)
+rows = []
+for r in ex.plan("main"):
+    if r.seed in ex.PARETO_SEEDS:
+        rows.append({"scenario": r.scenario, "controller": r.controller,
+                     **mechanism.summary(mechanism.trajectory(r, runs), P.guards.pulldown_s)})
+mech = pd.DataFrame(rows).groupby(["scenario", "controller"], sort=False).mean().reset_index()
+report.save_table(mech, "tab10m_mechanism",
+                  display=mech.assign(scenario=mech.scenario.map(derived.scenario_label),
+                                      controller=mech.controller.map(derived.CONTROLLER_LABELS)),
+                  formats={c: ".2f" for c in mechanism.LABELS},
+                  tex_columns={"scenario": "scenario", "controller": "controller"} | mechanism.LABELS)
+mi = mech.set_index(["scenario", "controller"])
+vals = {}
+for sc in order:
+    tag = sc.replace("_", "")
+    for c, ct in (("rule_based_tuned", "Tuned"), ("mpc", "Mpc")):
+        for col, name in (("t_air_C", "Tair"), ("f_fresh", "Fresh"), ("u_pump", "Pump"), ("s_batt", "Share")):
+            vals[f"Mech{tag}{ct}{name}"] = (float(mi.loc[(sc, c), col]), ".2f" if col != "t_air_C" else ".1f")
+report.write_values("mechanism", vals)
+mech

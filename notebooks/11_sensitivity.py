@@ -12,9 +12,10 @@
 # # 11 — Sensitivity: +-20 % one at a time, controllers designed on the nominal parameters
 # Plant parameters perturb only the plant (the MPC's model and the rule-based thresholds
 # stay nominal); guard thresholds perturb only the controllers (the CO2 guard, and the margin
-# of the pack guard below its hard limit). Gain of the shielded Sci-ML MPC over the
-# rule-based controller under the same perturbation, six scenarios, seed 0. Bars: mean over the
-# scenarios; ticks: the worst scenario.
+# of the pack guard below its hard limit). Gain of the shielded Sci-ML MPC over the tuned
+# rule-based baseline under the same perturbation, six families, on fresh seeds 300-301 that
+# neither a design step nor the evaluation drew. Bars: mean over the scenarios; ticks: the
+# worst scenario.
 #
 # Outputs: `results/tables/tab12_sensitivity.{csv,tex}`, `results/figures/fig11_sensitivity.{pdf,png}`,
 # `results/values/sensitivity.tex`.
@@ -43,7 +44,7 @@ for k, (ax, m) in enumerate(zip(axes, metrics.GAIN_METRICS)):
         worst = sub[sub.parameter == p].min_gain_pct.min()  # the worst scenario under either factor
         ax.plot(worst, i, "k|", ms=6, mew=1.2, label="worst scenario" if i == 0 else None)
     ax.axvline(0, color="k", lw=0.8)
-    ax.set(title=metrics.LABELS[m], xlabel="gain over rule-based [%]" if k >= 2 else "")
+    ax.set(title=metrics.LABELS[m], xlabel="gain over the tuned baseline [%]" if k >= 2 else "")
     ax.grid(alpha=0.3, axis="x")
     ax.set_yticks(range(len(params)), [derived.parameter_label(p) for p in params])
 axes[-1].axis("off")

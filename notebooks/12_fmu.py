@@ -13,8 +13,9 @@
 # The FMU (FMI 2.0 co-simulation, written in C: 8-node cabin, 8-layer battery, heat pump with
 # the capacity split, CO2, RK4) is built by `make fmu` and stepped with FMPy. First, open
 # loop against the Python 8-node cabin reference and the plant's battery; then the shielded
-# Sci-ML MPC and the rule-based controller close the loop on the FMU in all six scenarios
-# (seed 0), and the gains are compared with the same runs on the Python plant.
+# Sci-ML MPC and the rule-based controllers (tuned, and the production default) close the loop on
+# the FMU in all six families (seed 0); the MPC's gains over the tuned baseline are compared with
+# the same runs on the Python plant.
 #
 # Outputs: `results/tables/tab02_fmu_gains.{csv,tex}`, `results/tables/tab02b_fmu_crosscheck.{csv,tex}`,
 # `results/figures/fig12_fmu_gains.{pdf,png}`, `results/values/fmu.tex`, `results/values/fmu_crosscheck.tex`.
@@ -52,7 +53,7 @@ for i, m in enumerate(metrics.GAIN_METRICS):
     ax.bar(np.arange(len(keys)) + (i - 2) * w, v, w, label=metrics.LABELS[m])
 ax.axhline(0, color="k", lw=0.8)
 ax.set_xticks(np.arange(len(keys)), [scenarios.get(k).label for k in keys], rotation=20, ha="right")
-ax.set_ylabel("gain over rule-based on the FMU [%]")
+ax.set_ylabel("gain over the tuned baseline on the FMU [%]")
 ax.legend(ncol=5, loc="upper center", bbox_to_anchor=(0.5, 1.18))
 ax.grid(alpha=0.3, axis="y")
 fig.tight_layout()

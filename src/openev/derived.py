@@ -13,11 +13,13 @@ stays in the notebooks and is checked by the gates that recompute it.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from . import control, metrics, paths, report, scenarios
@@ -117,11 +119,51 @@ def site_label(site: str) -> str:
 MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
 
 
-def scenario_table() -> pd.DataFrame:
-    """The paper's scenario table with reader names (the cycles counted, the weather in words and units)."""
-    tab = scenarios.table()
+def _band(lo, hi, fmt=".0f", unit="") -> str:
+    return f"{lo:{fmt}}--{hi:{fmt}}{unit}" if lo != hi else f"{lo:{fmt}}{unit}"
+
+
+def family_words(sc) -> str:
+    """What a seed of the family draws, in words for the scenario tables (:class:`openev.scenarios.Family`)."""
+    f = sc.family
+    if f is None:
+        return "one trip"
+    parts = []
+    if f.day_window_d is not None:
+        parts.append(f"day $\\pm${f.day_window_d}\\,d")
+    if f.start_hour is not None:
+        parts.append(f"start {_band(*f.start_hour, '02.0f')}\\,h")
+    if f.t_start_C is not None:
+        lo, hi = f.t_start_C
+        parts.append(f"start $\\le{hi:.0f}\\,^\\circ$C" if lo <= -40 else f"start $\\ge{lo:.0f}\\,^\\circ$C"
+                     if hi >= 45 else f"start {_band(lo, hi)}\\,$^\\circ$C")
+    if f.t_amb_C is not None:
+        parts.append(f"{_band(*f.t_amb_C, '.1f')}\\,$^\\circ$C")
+    if f.i_sol_W_m2 is not None:
+        parts.append(f"{_band(*f.i_sol_W_m2)}\\,W/m$^2$")
+    if f.rh_pct is not None:
+        parts.append(f"RH {_band(*f.rh_pct)}\\,\\%")
+    if f.cycles is not None:
+        parts.append(f"{_band(*f.n_cycles, 'd')} of {'/'.join(c.upper() for c in f.cycles)}")
+    if f.traffic is not None:
+        parts.append(f"speed $\\times${_band(*f.traffic, '.2f')}")
+    if f.n_occ is not None:
+        parts.append(f"{_band(*f.n_occ, 'd')} occ.")
+    if f.soc is not None:
+        parts.append(f"SOC {_band(*f.soc, '.2f')}")
+    return "; ".join(parts)
+
+
+def scenario_table(keys=None) -> pd.DataFrame:
+    """The paper's scenario table with reader names (the cycles counted, the weather in words and units, what
+    a seed draws); ``keys``: other families (the held-out ones) than the paper's six."""
+    keys = list(keys or scenarios.SCENARIOS)
+    tab = scenarios.table() if keys == list(scenarios.SCENARIOS) else pd.DataFrame([
+        {"key": sc.key, "label": sc.label, "duration_s": sc.duration_s, "n_occ": sc.n_occ,
+         "t_air0_C": float(k_to_c(sc.t_air0_K)), "t_batt0_C": float(k_to_c(sc.t_batt0_K)), "t_set_C": float(k_to_c(sc.t_set_K)),
+         "clo": sc.clo, "met": sc.met} for sc in map(scenarios.get, keys)])
     rows = []
-    for s in scenarios.SCENARIOS.values():
+    for s in map(scenarios.get, keys):
         w = s.weather
         if isinstance(w, scenarios.FixedWeather):
             weather = f"fixed {k_to_c(w.t_amb_K):.0f} $^\\circ$C, {w.i_sol_W_m2:.0f} W/m$^2$"
@@ -130,8 +172,9 @@ def scenario_table() -> pd.DataFrame:
             weather = f"TMY3 {site_label(w.site)}, {w.day} {MONTHS[w.month - 1]} {h:02d}:{m:02d}"
         runs = [(c, len(list(g))) for c, g in itertools.groupby(s.cycles)]  # consecutive repeats, in driving order
         rows.append({"cycles": " + ".join(f"{n}$\\times${c.upper()}" if n > 1 else c.upper() for c, n in runs),
-                     "weather": weather})
-    return tab.assign(cycles=[r["cycles"] for r in rows], weather=[r["weather"] for r in rows])
+                     "weather": weather, "family": family_words(s)})
+    return tab.assign(cycles=[r["cycles"] for r in rows], weather=[r["weather"] for r in rows],
+                      family=[r["family"] for r in rows])
 
 
 # the gain metrics as they appear in macro names
@@ -186,7 +229,7 @@ def closed_loop(runs: pd.DataFrame) -> Derived:
     worst = st.loc[st.mean_gain_pct.idxmin()]
     by = kpi[kpi.scenario == worst.scenario].set_index("controller")
     vals["MainWorstScenario"] = scenario_label(worst.scenario)
-    for c, tag in (("mpc", "Mpc"), ("rule_based", "Rb")):
+    for c, tag in (("mpc", "Mpc"), ("rule_based_tuned", "Rb")):
         vals[f"MainWorstValue{tag}"] = (float(by.loc[c, worst.metric]), ".3f")
         vals[f"MainWorstPmv{tag}"] = (float(by.loc[c, "comfort_rmse"]), ".2f")
         vals[f"MainWorstGrad{tag}"] = (float(by.loc[c, "grad_mean_K"]), ".2f")
@@ -201,74 +244,196 @@ def closed_loop(runs: pd.DataFrame) -> Derived:
     vals["MainNotPositiveList"] = (", ".join(words[:-1]) + " and " + words[-1] if len(words) > 1
                                    else words[0] if words else "none")
     vals["MainNotPositive"] = (len(bad), "d")
+    # against the production default (the second row of the comparison)
+    st_d = ex.statistics(ex.gains(runs, baseline="rule_based"))
+    vals |= {"MainPositiveDefault": (int((st_d.mean_gain_pct > 0).sum()), "d"),
+             "MainSignificantDefault": (int(((st_d.p_holm < 0.01) & (st_d.rbc == 1.0)).sum()), "d"),
+             "MainWorstGainDefault": (float(st_d.mean_gain_pct.min()), ".1f")}
+    mag = magnitudes(runs)
+    out.table(mag, "tab10g_magnitudes", display=mag.assign(scenario=mag.scenario.map(scenario_label),
+                                                           metric=mag.metric.map(metrics.LABELS))[
+                  ["scenario", "metric", "unit", "default", "tuned", "mpc", "diff_tuned", "gain_tuned_pct", "gain_default_pct"]],
+              formats={"default": ".3g", "tuned": ".3g", "mpc": ".3g", "diff_tuned": "+.3g", "gain_tuned_pct": "+.1f",
+                       "gain_default_pct": "+.1f"},
+              tex_columns={"scenario": "scenario", "metric": "metric", "unit": "unit", "default": "default",
+                           "tuned": "tuned", "mpc": "MPC", "diff_tuned": "MPC $-$ tuned",
+                           "gain_tuned_pct": "vs tuned [\\%]", "gain_default_pct": "vs default [\\%]"},
+              raw_latex=("metric", "unit"))
+    # what the tuned baseline changed, in the evaluation: energy and comfort of both rule-based rows
+    kd = kpi.set_index(["scenario", "controller"])
+    for sc in scenarios.SCENARIOS:
+        tag = sc.replace("_", "")
+        for c, ct in (("rule_based", "Default"), ("rule_based_tuned", "Tuned"), ("mpc", "Mpc")):
+            vals[f"Kpi{tag}{ct}Energy"] = (float(kd.loc[(sc, c), "energy_kWh"]), ".2f")
+            vals[f"Kpi{tag}{ct}Comfort"] = (float(kd.loc[(sc, c), "comfort_rmse"]), ".2f")
+    sp = spread(runs)
+    out.table(sp, "tab10h_spread", display=sp.assign(scenario=sp.scenario.map(scenario_label)),
+              formats={c: ".0f" for c in sp.columns if c.endswith("_cv_pct")} | {"energy_mean": ".2f",
+                                                                                  "energy_min": ".2f", "energy_max": ".2f"},
+              tex_columns={"scenario": "scenario", "controller": "controller", "energy_mean": "energy [kWh]",
+                           "energy_min": "min", "energy_max": "max"}
+              | {f"{m}_cv_pct": f"CV {metrics.LABELS[m]} [\\%]" for m in metrics.GAIN_METRICS},
+              raw_latex=tuple(f"{m}_cv_pct" for m in metrics.GAIN_METRICS))
+    rb_cv = sp[sp.controller == CONTROLLER_LABELS["rule_based_tuned"]].energy_kWh_cv_pct
+    rb0_cv = sp[sp.controller == CONTROLLER_LABELS["rule_based"]].energy_kWh_cv_pct
+    vals |= {"SpreadEnergyCvMinTuned": (float(rb_cv.min()), ".0f"), "SpreadEnergyCvMaxTuned": (float(rb_cv.max()), ".0f"),
+             "SpreadEnergyCvMinDefault": (float(rb0_cv.min()), ".0f"),
+             "SpreadFamiliesOverTen": (int((rb0_cv >= 10.0).sum()), "d")}
     out.values("closed_loop", vals)
     return out
 
 
-def design_gains(rb: pd.DataFrame, mpc_runs: pd.DataFrame, variant: str) -> pd.DataFrame:
-    """Per-seed gains of the MPC design ``variant`` over the rule-based runs ``rb`` (paired by seed)."""
-    cand = mpc_runs[(mpc_runs.controller == "mpc") & (mpc_runs.variant == variant)].assign(variant="nominal")
-    return ex.gains(pd.concat([rb, cand]))
+CONTROLLER_LABELS = {"rule_based": "rule-based, production default", "rule_based_tuned": "rule-based, tuned",
+                     "mpc": "shielded Sci-ML MPC"}
+UNITS = {"energy_kWh": "kWh", "comfort_rmse": "PMV", "co2_max_ppm": "ppm", "grad_mean_K": "K", "health_pct": "\\%"}
 
 
-def heldout(runs: pd.DataFrame, held: pd.DataFrame) -> Derived:
-    """The design before the last step and the paper's MPC on the evaluation seeds and on fresh seeds 200-229."""
-    out = Derived()
-    scen, prior, metric = ex.HELDOUT_SCENARIO, f"design:{ex.HELDOUT_PRIOR}", "energy_kWh"
-    g = ex.gains(runs)
-    rb_eval = runs[(runs.scenario == scen) & (runs.controller == "rule_based")]
-    rb_held = held[held.controller == "rule_based"]
-    sets = {("heat_floor", "evaluation"): design_gains(rb_eval, held[held.seed.isin(ex.MAIN_SEEDS)], prior),
-            ("selected", "evaluation"): g[g.scenario == scen],
-            ("heat_floor", "held-out"): design_gains(rb_held, held, prior),
-            ("selected", "held-out"): design_gains(rb_held, held, "nominal")}
+def magnitudes(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per scenario and metric: the seed means of the three controllers, the MPC's absolute difference from the
+    tuned baseline, and its mean per-seed gain over each rule-based row (the 6 x 5 table against both baselines)."""
+    mean = runs.groupby(["scenario", "controller"])[list(metrics.GAIN_METRICS)].mean()
+    gt = ex.gains(runs).groupby(["scenario", "metric"]).gain_pct.mean()
+    gd = ex.gains(runs, baseline="rule_based").groupby(["scenario", "metric"]).gain_pct.mean()
     rows = []
-    for (design, seed_set), gd in sets.items():
-        for m, grp in gd.groupby("metric", sort=False):
-            rows.append({"design": design, "seeds": seed_set, "n": len(grp), "metric": m, "label": metrics.LABELS[m],
-                         "mean_gain_pct": grp.gain_pct.mean(), "min_gain_pct": grp.gain_pct.min(),
-                         "not_positive": int((grp.gain_pct <= 0).sum())})
-    ho = pd.DataFrame(rows)
-    reader = {"heat_floor": "before the baseline proposal", "selected": "the paper's MPC"}
-    out.table(ho, "tab10e_heldout", display=ho.assign(design=ho.design.map(reader))[
-                  ["design", "seeds", "n", "label", "mean_gain_pct", "min_gain_pct", "not_positive"]],
-              formats={"mean_gain_pct": ".1f", "min_gain_pct": ".1f"},
-              tex_columns={"design": "design", "seeds": "seeds", "n": "n", "label": "metric",
-                           "mean_gain_pct": "mean gain [\\%]", "min_gain_pct": "min gain [\\%]",
-                           "not_positive": "seeds $\\le 0$"}, raw_latex=("label",))
-    ho_i = ho.set_index(["design", "seeds", "metric"])
-    prior_gain = sets[("heat_floor", "evaluation")].query("metric == @metric").set_index("seed").gain_pct
-    sel_gain = sets[("selected", "evaluation")].query("metric == @metric").set_index("seed").gain_pct
-    out.frames["prior_gain"], out.frames["selected_gain"] = prior_gain.to_frame(), sel_gain.to_frame()
-    loss_seed = int(prior_gain.idxmin())
+    for sc in runs.scenario.unique():
+        for m in metrics.GAIN_METRICS:
+            d, t, c = (float(mean.loc[(sc, k), m]) for k in ("rule_based", "rule_based_tuned", "mpc"))
+            rows.append({"scenario": sc, "metric": m, "unit": UNITS[m], "default": d, "tuned": t, "mpc": c,
+                         "diff_tuned": c - t, "gain_tuned_pct": float(gt[(sc, m)]), "gain_default_pct": float(gd[(sc, m)])})
+    return pd.DataFrame(rows)
 
-    def cell(design, seed_set, col):
-        return float(ho_i.loc[(design, seed_set, metric), col])
 
-    def not_positive(design):
-        return int(ho[(ho.design == design) & (ho.seeds == "held-out")].not_positive.sum())
+def spread(runs: pd.DataFrame) -> pd.DataFrame:
+    """Between-seed spread per family and controller: the coefficient of variation of every gain KPI, and
+    the energy's mean and range (:func:`openev.experiments.seed_spread`)."""
+    sp = ex.seed_spread(runs)
+    rows = []
+    for (sc, c), g in sp.groupby(["scenario", "controller"], sort=False):
+        gi = g.set_index("metric")
+        rows.append({"scenario": sc, "controller": CONTROLLER_LABELS[c],
+                     **{f"{m}_cv_pct": 100.0 * float(gi.loc[m, "cv"]) for m in metrics.GAIN_METRICS},
+                     "energy_mean": float(gi.loc["energy_kWh", "mean"]), "energy_min": float(gi.loc["energy_kWh", "min"]),
+                     "energy_max": float(gi.loc["energy_kWh", "max"])})
+    return pd.DataFrame(rows)
 
+
+# --------------------------------------------------------------------------- notebook 09: equal comfort
+def fronts(runs: pd.DataFrame, par: pd.DataFrame) -> pd.DataFrame:
+    """The energy-comfort points of every family (seed means over :data:`openev.experiments.PARETO_SEEDS`): the
+    tuned baseline at each comfort-target offset (0: main's runs), the MPC at each comfort-weight scale (1:
+    main's), and the production default."""
+    seeds = list(ex.PARETO_SEEDS)
+    m = runs[runs.seed.isin(seeds)]
+    rows = []
+    for sc in runs.scenario.unique():
+        pts = [("rule_based", 0.0, m[(m.scenario == sc) & (m.controller == "rule_based")]),
+               ("rule_based_tuned", 0.0, m[(m.scenario == sc) & (m.controller == "rule_based_tuned")]),
+               ("mpc", 1.0, m[(m.scenario == sc) & (m.controller == "mpc")])]
+        pts += [("rule_based_tuned", o, par[(par.scenario == sc) & (par.variant == ex.offset_variant(o))])
+                for o in ex.PARETO_OFFSETS_K]
+        pts += [("mpc", f, par[(par.scenario == sc) & (par.variant == f"mpc:comfort*{f:g}")]) for f in ex.PARETO_COMFORT_SCALES]
+        for c, knob, d in pts:
+            if sorted(d.seed) != seeds:
+                raise ValueError(f"front of {sc}: {c} at {knob} has seeds {sorted(d.seed)}, expected {seeds}")
+            rows.append({"scenario": sc, "controller": c, "knob": knob, "energy_kWh": float(d.energy_kWh.mean()),
+                         "comfort_rmse": float(d.comfort_rmse.mean())})
+    return pd.DataFrame(rows)
+
+
+def _interp_front(x, y, at):
+    """Piecewise-linear y(x) along a front's points sorted by x; NaN outside their range."""
+    order = np.argsort(x)
+    x, y = np.asarray(x)[order], np.asarray(y)[order]
+    return float(np.interp(at, x, y)) if x[0] <= at <= x[-1] else float("nan")
+
+
+def equal_comfort(fr: pd.DataFrame) -> pd.DataFrame:
+    """Per family: the energy the tuned baseline's front needs at the MPC's comfort (interpolated between its
+    offsets) minus the MPC's, and the comfort it reaches at the MPC's energy minus the MPC's (NaN where the MPC's
+    point lies outside the front's range)."""
+    rows = []
+    for sc, g in fr.groupby("scenario", sort=False):
+        rb = g[g.controller == "rule_based_tuned"]
+        mpc = g[(g.controller == "mpc") & (g.knob == 1.0)].iloc[0]
+        e_rb = _interp_front(rb.comfort_rmse, rb.energy_kWh, mpc.comfort_rmse)
+        c_rb = _interp_front(rb.energy_kWh, rb.comfort_rmse, mpc.energy_kWh)
+        rows.append({"scenario": sc, "mpc_energy_kWh": mpc.energy_kWh, "mpc_comfort_rmse": mpc.comfort_rmse,
+                     "rb_energy_at_mpc_comfort_kWh": e_rb, "energy_saved_kWh": e_rb - mpc.energy_kWh,
+                     "energy_saved_pct": 100.0 * (e_rb - mpc.energy_kWh) / e_rb,
+                     "rb_comfort_at_mpc_energy": c_rb, "comfort_gained": c_rb - mpc.comfort_rmse})
+    return pd.DataFrame(rows)
+
+
+def pareto(runs: pd.DataFrame, par: pd.DataFrame) -> Derived:
+    """The fronts and the comparison at equal comfort (and at equal energy)."""
+    out = Derived()
+    fr = fronts(runs, par)
+    out.table(fr, "tab10i_fronts", formats={"knob": "g", "energy_kWh": ".3f", "comfort_rmse": ".3f"})
+    eq = equal_comfort(fr)
+    out.table(eq, "tab10j_equal_comfort", display=eq.assign(scenario=eq.scenario.map(scenario_label))[
+                  ["scenario", "mpc_comfort_rmse", "mpc_energy_kWh", "rb_energy_at_mpc_comfort_kWh", "energy_saved_kWh",
+                   "energy_saved_pct", "rb_comfort_at_mpc_energy", "comfort_gained"]],
+              formats={c: ".3f" for c in eq.columns if c != "scenario"} | {"energy_saved_pct": "+.1f",
+                                                                          "energy_saved_kWh": "+.3f", "comfort_gained": "+.3f"},
+              tex_columns={"scenario": "scenario", "mpc_comfort_rmse": "MPC PMV RMS", "mpc_energy_kWh": "MPC [kWh]",
+                           "rb_energy_at_mpc_comfort_kWh": "tuned at equal comfort [kWh]",
+                           "energy_saved_kWh": "saved [kWh]", "energy_saved_pct": "saved [\\%]",
+                           "rb_comfort_at_mpc_energy": "tuned PMV RMS at equal energy",
+                           "comfort_gained": "PMV RMS gained"})
+    inside = eq.dropna(subset=["energy_saved_kWh"])
+    vals = {"ParetoSeeds": (len(ex.PARETO_SEEDS), "d"), "ParetoOffsetMin": (min(ex.PARETO_OFFSETS_K), ".1f"),
+            "ParetoOffsetMax": (max(ex.PARETO_OFFSETS_K), ".1f"),
+            "ParetoScaleMin": (min(ex.PARETO_COMFORT_SCALES), "g"), "ParetoScaleMax": (max(ex.PARETO_COMFORT_SCALES), "g"),
+            "EqualComfortInside": (len(inside), "d"),
+            "EqualComfortSavedPositive": (int((inside.energy_saved_kWh > 0).sum()), "d"),
+            "EqualEnergyInside": (int(eq.comfort_gained.notna().sum()), "d"),
+            "EqualEnergyGainedPositive": (int((eq.comfort_gained > 0).sum()), "d")}
+    for r in eq.itertuples():
+        tag = r.scenario.replace("_", "")
+        vals[f"EqComfortSaved{tag}"] = (r.energy_saved_kWh, "+.2f") if np.isfinite(r.energy_saved_kWh) else "outside"
+        vals[f"EqComfortSavedPct{tag}"] = (r.energy_saved_pct, "+.0f") if np.isfinite(r.energy_saved_pct) else "outside"
+    out.values("pareto", vals)
+    out.frames["fronts"], out.frames["equal"] = fr, eq
+    return out
+
+
+def heldout(held: pd.DataFrame) -> Derived:
+    """The frozen designs on the six held-out families (15 seeds each), scored once: the MPC's gains over the tuned
+    baseline and over the production default, with the magnitudes."""
+    out = Derived()
+    mag = magnitudes(held)
+    st = ex.statistics(ex.gains(held))
+    mag = mag.merge(st[["scenario", "metric", "p_holm", "rbc"]], on=["scenario", "metric"])
+    out.table(mag, "tab10e_heldout", display=mag.assign(scenario=mag.scenario.map(scenario_label),
+                                                        metric=mag.metric.map(metrics.LABELS))[
+                  ["scenario", "metric", "unit", "tuned", "mpc", "diff_tuned", "gain_tuned_pct", "gain_default_pct", "rbc"]],
+              formats={"tuned": ".3g", "mpc": ".3g", "diff_tuned": "+.3g", "gain_tuned_pct": "+.1f",
+                       "gain_default_pct": "+.1f", "rbc": ".2f"},
+              tex_columns={"scenario": "family", "metric": "metric", "unit": "unit", "tuned": "tuned", "mpc": "MPC",
+                           "diff_tuned": "MPC $-$ tuned", "gain_tuned_pct": "vs tuned [\\%]",
+                           "gain_default_pct": "vs default [\\%]", "rbc": "$r_{rb}$"},
+              raw_latex=("metric", "unit"))
+    en = mag[mag.metric == "energy_kWh"]
     out.values("heldout", {
-        "PriorLossSeed": (loss_seed, "d"), "PriorLossGain": (float(prior_gain.min()), ".1f"),
-        "PriorNotPositive": (int((prior_gain <= 0).sum()), "d"),
-        "SelectedLossSeedGain": (float(sel_gain[loss_seed]), ".1f"),
-        "HeldoutSeeds": (len(ex.HELDOUT_SEEDS), "d"), "HeldoutSeedFirst": (min(ex.HELDOUT_SEEDS), "d"),
-        "HeldoutSeedLast": (max(ex.HELDOUT_SEEDS), "d"),
-        "HeldoutSelectedNotPositive": (not_positive("selected"), "d"),
-        "HeldoutPriorNotPositive": (not_positive("heat_floor"), "d"),
-        "HeldoutSelectedEnergyMin": (cell("selected", "held-out", "min_gain_pct"), ".1f"),
-        "HeldoutPriorEnergyMin": (cell("heat_floor", "held-out", "min_gain_pct"), ".1f"),
-        "HeldoutSelectedEnergyMean": (cell("selected", "held-out", "mean_gain_pct"), ".1f"),
-        "HeldoutPriorEnergyMean": (cell("heat_floor", "held-out", "mean_gain_pct"), ".1f"),
-        "HeldoutCells": (int(((ho.design == "selected") & (ho.seeds == "held-out")).sum()), "d")})
+        "HeldoutFamilies": (held.scenario.nunique(), "d"), "HeldoutSeeds": (len(ex.HELDOUT_SEEDS), "d"),
+        "HeldoutCells": (len(mag), "d"), "HeldoutPositive": (int((mag.gain_tuned_pct > 0).sum()), "d"),
+        "HeldoutPositiveDefault": (int((mag.gain_default_pct > 0).sum()), "d"),
+        "HeldoutSignificant": (int(((st.p_holm < 0.01) & (st.rbc == 1.0)).sum()), "d"),
+        "HeldoutEnergyPositive": (int((en.gain_tuned_pct > 0).sum()), "d"),
+        "HeldoutWorstGain": (float(mag.gain_tuned_pct.min()), ".1f"),
+        "HeldoutWorstCell": f"{scenario_label(mag.loc[mag.gain_tuned_pct.idxmin(), 'scenario'])}/"
+                            f"{metrics.LABELS[mag.loc[mag.gain_tuned_pct.idxmin(), 'metric']]}",
+        "HeldoutViolationsMpc": (float(held[held.controller == "mpc"].violation_s.sum()), ".0f")})
+    out.frames["gains"] = ex.gains(held)
     return out
 
 
 # --------------------------------------------------------------------------- notebook 10
 def ablation(abl: pd.DataFrame, runs: pd.DataFrame) -> Derived:
-    """The MPC with each of the five prediction models against the same rule-based runs (seeds 0-2)."""
+    """The MPC with each of the five prediction models against the same tuned-baseline runs (seeds 0-2), and the
+    information-parity ablation (seeds 0-4): no preview, and a state estimate instead of the true state."""
     out = Derived()
-    rb = runs[(runs.controller == "rule_based") & runs.seed.isin(ex.ABLATION_SEEDS)]
+    rb = runs[(runs.controller == "rule_based_tuned") & runs.seed.isin(ex.ABLATION_SEEDS)]
     rows = []
     for model in ex.MODELS:
         g = ex.gains(pd.concat([rb, abl[abl.model == model]]), candidate=("mpc", model))
@@ -287,7 +452,39 @@ def ablation(abl: pd.DataFrame, runs: pd.DataFrame) -> Derived:
                | {f"Abl{m.capitalize()}Positive": (int(n_pos[m]), "d") for m in ex.MODELS}
                | {"AblCells": (len(metrics.GAIN_METRICS) * runs.scenario.nunique(), "d"),
                   "AblSeeds": (len(ex.ABLATION_SEEDS), "d")})
+    # information parity: the paper's MPC (main's runs) and its two reduced-information variants, seeds 0-4
+    seeds = list(ex.INFO_SEEDS)
+    base = runs[runs.seed.isin(seeds) & (runs.controller == "rule_based_tuned")]
+    full = runs[runs.seed.isin(seeds) & (runs.controller == "mpc")]
+    rows = []
+    for name, cand in (("full state and preview", full),) + tuple(
+            (INFO_LABELS[v], abl[(abl.variant == v)].assign(variant="nominal")) for v in ex.INFO_VARIANTS):
+        g = ex.gains(pd.concat([base, cand]))
+        means = cand.groupby("scenario")[list(metrics.GAIN_METRICS)].mean().mean()
+        for m in metrics.GAIN_METRICS:
+            gm = g[g.metric == m]
+            rows.append({"information": name, "metric": m, "mean_gain_pct": gm.gain_pct.mean(),
+                         "positive_of_6": int((gm.groupby("scenario").gain_pct.mean() > 0).sum()),
+                         "mean_over_families": float(means[m])})
+    info = pd.DataFrame(rows)
+    wide = info.pivot(index="information", columns="metric", values="mean_gain_pct")
+    wide = wide.loc[list(dict.fromkeys(info.information))].reset_index()
+    out.table(info, "tab11b_information", display=wide, formats={m: "+.1f" for m in metrics.GAIN_METRICS},
+              tex_columns={"information": "what the MPC knows"} | GAIN_TEX_COLUMNS)
+    pos = info.groupby("information", sort=False).positive_of_6.sum()
+    meang = info.groupby("information", sort=False).mean_gain_pct.mean()
+    out.values("information", {"InfoSeeds": (len(seeds), "d"),
+                               "InfoFullPositive": (int(pos.iloc[0]), "d"), "InfoFullMeanGain": (float(meang.iloc[0]), ".1f"),
+                               "InfoPersistencePositive": (int(pos.iloc[1]), "d"),
+                               "InfoPersistenceMeanGain": (float(meang.iloc[1]), ".1f"),
+                               "InfoEstimatedPositive": (int(pos.iloc[2]), "d"),
+                               "InfoEstimatedMeanGain": (float(meang.iloc[2]), ".1f")})
+    out.frames["information"] = wide
     return out
+
+
+INFO_LABELS = {"mpc:persistence": "no preview (persistence forecast)",
+               "mpc:estimated": "state estimated from noisy sensors (EKF)"}
 
 
 # --------------------------------------------------------------------------- notebook 11
@@ -309,7 +506,8 @@ def sensitivity(sens: pd.DataFrame) -> Derived:
     cells = ex.sensitivity_cells(sens)  # what gate G11 counts
     n_neg = cells[cells <= 0].reset_index().metric.value_counts()  # the exceptions by metric
     out.frames["worst"] = worst.sort_values().to_frame()
-    out.values("sensitivity", {"SensVariants": (g.variant.nunique(), "d"),
+    out.values("sensitivity", {"SensVariants": (g.variant.nunique(), "d"), "SensSeeds": (sens.seed.nunique(), "d"),
+                               "SensSeedFirst": (int(sens.seed.min()), "d"), "SensSeedLast": (int(sens.seed.max()), "d"),
                                "SensCells": (int(len(cells)), "d"), "SensCellsPositive": (int((cells > 0).sum()), "d"),
                                "SensCellsNegativeGrad": (int(n_neg.get("grad_mean_K", 0)), "d"),
                                "SensCellsNegativeComfort": (int(n_neg.get("comfort_rmse", 0)), "d"),
@@ -361,7 +559,7 @@ def design(design_runs: pd.DataFrame) -> Derived:
     rows = []
     for step in ex.DESIGN_STEPS:
         cand = design_runs[design_runs.variant == f"design:{step}"].assign(variant="nominal")
-        gd = ex.gains(pd.concat([rb, cand]))
+        gd = ex.gains(pd.concat([rb, cand]), baseline="rule_based")
         cell = gd.groupby(["scenario", "metric"]).gain_pct.agg(["mean", "min"]).reset_index()
         w = cell.loc[cell["mean"].idxmin()]
         rows.append({"step": step, "step_label": design_labels()[step], "cells_mean_positive": int((cell["mean"] > 0).sum()),
@@ -416,7 +614,7 @@ def design_check(check: pd.DataFrame) -> Derived:
     for step in ex.DESIGN_CHECK_STEPS:
         cand = check[check.variant.str.startswith(f"design:{step}@")]
         cand = cand.assign(variant=[ex.split_variant(v)[1] for v in cand.variant])
-        gc = ex.gains(pd.concat([rb, cand]), by=("variant", "scenario"))
+        gc = ex.gains(pd.concat([rb, cand]), by=("variant", "scenario"), baseline="rule_based")
         w = gc.loc[gc.gain_pct.idxmin()]
         low[step] = gc[gc.gain_pct <= 0]
         rows.append({"step": step, "step_label": design_labels()[step], "cells": len(gc),
@@ -498,7 +696,9 @@ def claims() -> Derived:
 # derivation -> (the experiments it reads, in argument order; the function)
 DERIVATIONS = {
     "closed_loop": (("main",), closed_loop),
-    "heldout": (("main", "heldout"), lambda main, held: heldout(main, held)),
+    "pareto": (("main", "pareto"), pareto),
+    "heldout": (("heldout",), heldout),
+    "baseline_design": (("baseline_design",), lambda runs: baseline_search(runs)),
     "ablation": (("ablation", "main"), ablation),
     "sensitivity": (("sensitivity",), sensitivity),
     "fmu": (("fmu", "main"), fmu),
@@ -547,3 +747,83 @@ def check() -> tuple[list[str], int]:
 def differences() -> list[str]:
     """Every derived file whose committed text differs from its re-derivation from ``results/runs`` (:func:`check`)."""
     return check()[0]
+
+
+# --------------------------------------------------------------------------- notebook 08: the baseline's tuning
+def baseline_search(bd: pd.DataFrame) -> Derived:
+    """The tuning of the rule-based baseline, replayed from its committed runs: every candidate's score, the
+    chosen settings beside the production default's, and what they changed on the development seeds."""
+    from .experiments import baseline as bl
+    from .experiments import freeze
+
+    out = Derived()
+    ids = list(ex.Run.__dataclass_fields__)
+    by_key = {tuple(r[k] for k in ids): r for r in bd.to_dict("records")}
+
+    def lookup(rs):
+        missing = [r for r in rs if tuple(getattr(r, k) for k in ids) not in by_key]
+        if missing:
+            raise ValueError(f"baseline_design.csv lacks a run the search evaluates: {missing[0]}")
+        return pd.DataFrame([by_key[tuple(getattr(r, k) for k in ids)] for r in rs])
+
+    tuned, hist = bl.search(lookup, list(scenarios.SCENARIOS))
+    if tuned != freeze.tuned_config():
+        raise ValueError("the search replayed from baseline_design.csv chooses another baseline than "
+                         "results/design_freeze.json holds: run `make design`")
+    hist = hist.assign(change=[_settings_words(bl.config_of(v)) for v in hist.variant])
+    out.table(hist, "tab10k_baseline_search", display=hist.assign(chosen=hist.chosen.map({True: "yes", False: ""}))[
+                  ["round", "group", "change", "score", "chosen"]],
+              raw_latex=("change",),
+              formats={"score": ".3f"},
+              tex_columns={"round": "round", "group": "group", "change": "settings (changed from the default)",
+                           "score": "score $J/J_{default}$", "chosen": "chosen"})
+    default = control.RuleBasedConfig()
+    rows = [{"setting": f, "default": getattr(default, f), "tuned": getattr(tuned, f)}
+            for f in (x.name for x in dataclasses.fields(tuned)) if getattr(default, f) != getattr(tuned, f)]
+    settings = pd.DataFrame(rows)
+    shown = settings.assign(setting=settings.setting.map(lambda f: SETTING_LABELS.get(f, f)),
+                            default=[_setting_text(r.setting, r.default) for r in settings.itertuples()],
+                            tuned=[_setting_text(r.setting, r.tuned) for r in settings.itertuples()])
+    out.table(settings, "tab10l_baseline_settings", raw_latex=("setting", "default", "tuned"), display=shown,
+              tex_columns={"setting": "setting", "default": "production default", "tuned": "tuned"})
+    # the development seeds' means of the chosen and the default settings
+    chosen = bd[bd.variant == bl.variant_of(tuned)].groupby("scenario")[list(metrics.GAIN_METRICS) + ["objective_J"]].mean()
+    dflt = bd[bd.variant == "nominal"].groupby("scenario")[list(metrics.GAIN_METRICS) + ["objective_J"]].mean()
+    vals = {"BaselineCandidates": (len(hist), "d"), "BaselineRuns": (len(bd), "d"), "BaselineRounds": (bl.ROUNDS, "d"),
+            "BaselineGroups": (len(bl.SEARCH), "d"), "BaselineScore": (float(hist.score.min()), ".3f"),
+            "BaselineSettingsChanged": (len(settings), "d")}
+    for sc in scenarios.SCENARIOS:
+        tag = sc.replace("_", "")
+        for name, d in (("Default", dflt), ("Tuned", chosen)):
+            vals[f"Dev{tag}{name}Energy"] = (float(d.loc[sc, "energy_kWh"]), ".2f")
+            vals[f"Dev{tag}{name}Comfort"] = (float(d.loc[sc, "comfort_rmse"]), ".2f")
+    out.values("baseline_design", vals)
+    out.frames["history"], out.frames["settings"] = hist, settings
+    return out
+
+
+SETTING_LABELS = {
+    "kp_per_K": "thermostat gain [1/K]", "ti_s": "thermostat integral time [s]", "blow_min": "blower floor",
+    "batt_cool_on_K": "pack cooling on", "batt_cool_off_K": "pack cooling off", "batt_heat_on_K": "pack heating on",
+    "batt_heat_off_K": "pack heating off", "pump_idle": "idling pump command", "share_batt": "pack share of the capacity",
+    "comp_batt": "compressor while conditioning the pack", "fresh_min": "fresh-air floor",
+    "co2_on_ppm": "CO$_2$ trigger on [ppm]", "co2_off_ppm": "CO$_2$ trigger off [ppm]",
+    "comfort_target": "PMV-neutral comfort target (R8)", "rad_sun_K_per_kW": "radiant excess per transmitted kW [K/kW]",
+    "rad_amb": "radiant share of the ambient-to-air difference", "target_offset_K": "comfort-target offset [K]"}
+
+
+def _setting_text(name: str, value) -> str:
+    if name.endswith("_K") and name.startswith("batt"):
+        return f"{k_to_c(value):.0f} $^\\circ$C"
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    return f"{value:g}"
+
+
+def _settings_words(cfg) -> str:
+    """The settings of a candidate that differ from the production default, in words for the history table."""
+    default = control.RuleBasedConfig()
+    parts = [f"{SETTING_LABELS.get(f.name, f.name)} {_setting_text(f.name, getattr(cfg, f.name))}"
+             for f in dataclasses.fields(cfg) if getattr(cfg, f.name) != getattr(default, f.name)
+             and f.name not in ("rad_sun_K_per_kW", "rad_amb")]
+    return "; ".join(parts) or "production default"

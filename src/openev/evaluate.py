@@ -162,17 +162,19 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
     rows = []
     if plant_kind == "python":  # the baselines through the cached run engine
         runs = [experiments.Run("evaluate", k, c, m, "nominal", s) for k in keys for s in range(seeds)
-                for c, m in (("rule_based", ""), ("mpc", "sciml"))]
+                for c, m in (("rule_based", ""), ("rule_based_tuned", ""), ("mpc", "sciml"))]
         base = experiments.run_all(runs, progress=progress)
         for r in base.itertuples():
             rows.append({"scenario": r.scenario, "seed": r.seed,
-                         "controller": "rule_based" if r.controller == "rule_based" else "paper_mpc",
+                         "controller": "paper_mpc" if r.controller == "mpc" else r.controller,
                          **{m: getattr(r, m) for m in metrics.ALL_METRICS}})
     todo = [(k, s) for k in keys for s in range(seeds)]
     for i, (k, s) in enumerate(todo):
         if plant_kind != "python":
             predictors = runner._models()
-            for name, ctrl in (("rule_based", control.RuleBased()), ("paper_mpc", control.CEMMPC(predictors["sciml"]))):
+            for name, ctrl in (("rule_based", control.RuleBased()),
+                               ("rule_based_tuned", control.RuleBased(experiments.freeze.tuned_config())),
+                               ("paper_mpc", control.CEMMPC(predictors["sciml"]))):
                 rows.append({"scenario": k, "seed": s, "controller": name, **_run(ctrl, k, s, plant_kind, p)})
         if (k, s) in done:
             rows.append({"scenario": k, "seed": s, "controller": "yours", **done[(k, s)]})
@@ -243,7 +245,7 @@ def main(args) -> int:
         print(mag.groupby(["scenario", "controller"], sort=False)[list(MAGNITUDES)].mean().reset_index()
               .to_string(index=False))
     with pd.option_context("display.float_format", "{:.1f}".format, "display.width", 160):
-        print("\nmean gain over the rule-based controller [%] (positive = better)")
+        print("\nmean gain over the tuned rule-based baseline [%] (positive = better; rule_based is its production default)")
         print(res["table"].assign(scenario=res["table"].scenario.map(short)).to_string(index=False))
     if res["stats"] is not None:
         res["stats"].to_csv(out / "stats.csv", index=False)

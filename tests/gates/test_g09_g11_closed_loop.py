@@ -15,7 +15,7 @@ import pytest
 from openev import derived, metrics
 from openev import experiments as ex
 
-CLAIM9 = "shielded Sci-ML MPC beats rule-based in all 30 scenario x metric means (Python plant)"
+CLAIM9 = "shielded Sci-ML MPC beats the tuned rule-based baseline in all 30 scenario x metric means (Python plant)"
 CLAIM10 = "all 30 comparisons: Holm-corrected Wilcoxon p < 0.01 and rank-biserial = 1.0 (15 seeds)"
 CLAIM11 = "every gain stays positive under every +-20 % perturbation"
 CLAIM13 = "zero hard-constraint violations under the shield; sampled runs re-run exactly"
@@ -84,7 +84,7 @@ def test_g13_shielded_mpc_never_violates_a_hard_limit(gate):
     frames = [ex.load(e) for e in ex.EXPERIMENTS]
     mpc = pd.concat([f[f.controller == "mpc"] for f in frames])
     total = float(mpc.violation_s.sum())
-    rb = pd.concat([f[f.controller == "rule_based"] for f in frames])
+    rb = pd.concat([f[f.controller.isin(ex.RULE_BASED)] for f in frames])
     ok = gate("G13", "seconds outside a hard limit, shielded MPC, every closed-loop run", CLAIM13,
               f"{total:.0f} s over {len(mpc)} runs (rule-based: {float(rb.violation_s.sum()):.0f} s over {len(rb)})",
               "0 s", total == 0.0)
@@ -92,7 +92,8 @@ def test_g13_shielded_mpc_never_violates_a_hard_limit(gate):
 
 
 RERUN_BUDGET_S = float(os.environ.get("OPENEV_RERUN_BUDGET_S", "120"))
-COST_S_PER_SIMULATED_S = {"rule_based": 0.9e-3, "mpc": 2.5e-3}  # measured on 2 cores (MPC: Sci-ML, one run at a time)
+# measured on 2 cores (MPC: Sci-ML, one run at a time)
+COST_S_PER_SIMULATED_S = {"rule_based": 0.9e-3, "rule_based_tuned": 0.9e-3, "mpc": 2.5e-3}
 
 
 def sample_seed() -> int:
@@ -107,11 +108,12 @@ def draw_sample(seed: int, budget_s: float = RERUN_BUDGET_S) -> list:
     """
     rng = np.random.default_rng(seed)
     cost = lambda r: COST_S_PER_SIMULATED_S[r.controller] * ex.runner._duration(r.scenario)  # noqa: E731
-    pool = [r for e in ex.EXPERIMENTS for r in ex.plan(e) if r.model != "oracle"]  # the oracle's runs are the slowest
+    # the oracle's runs are the slowest, the state-estimated ones are not decided in lock-step
+    pool = [r for e in ex.EXPERIMENTS for r in ex.plan(e) if r.model != "oracle" and r.variant != "mpc:estimated"]
     order = [pool[i] for i in rng.permutation(len(pool))]
     sample, spent = [], 0.0
     for e in ex.EXPERIMENTS:
-        for c in ("rule_based", "mpc"):
+        for c in ex.CONTROLLERS:
             first = next((r for r in order if r.experiment == e and r.controller == c), None)
             if first is not None:
                 sample.append(first)
@@ -162,7 +164,7 @@ def test_g13_sampled_runs_reproduce_exactly(gate):
 
 def test_g13_committed_runs_come_from_the_current_inputs(gate):
     """Each results/runs/<experiment>.csv was written by the run engine from today's code, data, lock, models and scenarios."""
-    problems = {e: ex.provenance_problems(e) for e in ex.EXPERIMENTS}
+    problems = {e: ex.provenance_problems(e) for e in (*ex.EXPERIMENTS, "baseline_design")}
     bad = {e: p for e, p in problems.items() if p}
     detail = "; ".join(f"{e}: {p[0]}" + (f" (+{len(p) - 1} more)" if len(p) > 1 else "") for e, p in bad.items())
     ok = gate("G13", "committed run files produced by the current inputs (code, data manifest, lock, models, scenarios)",

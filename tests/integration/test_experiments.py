@@ -217,3 +217,9 @@ def test_each_design_step_adds_exactly_its_own_choice():
     # every step before heat_floor keeps one outside-air floor for both modes; only the last has the baseline proposal
     assert all(s[k].fresh_flow_min_heating is None for k in list(s)[:-2])
     assert [k for k in s if s[k].baseline_proposal] == ["selected"]
+
+
+def test_the_evaluation_refuses_a_design_that_changed_after_the_freeze(monkeypatch):
+    monkeypatch.setattr(ex.freeze, "problems", lambda path=None: ["mpc changed since the design was frozen"])
+    with pytest.raises(RuntimeError, match="mpc changed since the design was frozen"):
+        ex.reproduce(["fmu"])

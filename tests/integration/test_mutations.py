@@ -142,7 +142,7 @@ def test_the_rerun_sample_is_drawn_afresh_and_covers_every_experiment_and_contro
     assert a == g13.draw_sample(1) and a != b  # reproducible by its seed, different across seeds
     for s in (a, b):
         assert {r.experiment for r in s} == set(g13.ex.EXPERIMENTS)
-        assert {r.controller for r in s} == {"rule_based", "mpc"}
+        assert {r.controller for r in s} == set(g13.ex.CONTROLLERS)
         cost = sum(g13.COST_S_PER_SIMULATED_S[r.controller] * g13.ex.runner._duration(r.scenario) for r in s)
         assert cost <= g13.RERUN_BUDGET_S
     # the gate's seed is fresh on every invocation unless OPENEV_RERUN_SEED repeats one

@@ -4,7 +4,7 @@ The layers, bottom to top (see the README's layout)::
 
     vocabulary, units, paths -> params, manifest -> data, report, notebook -> physics
     -> plant, scenarios, metrics -> models, validation -> control, fmu -> episode
-    -> env, experiments -> evaluate, bench -> cli
+    -> env, experiments -> evaluate, bench, derived, mechanism -> cli
 
 Function-level (lazy) imports count too.
 """
@@ -24,7 +24,7 @@ LAYERS = {
     "control": 6, "fmu": 6,
     "episode": 7,
     "env": 8, "experiments": 8,
-    "evaluate": 9, "bench": 9, "derived": 9,
+    "evaluate": 9, "bench": 9, "derived": 9, "mechanism": 9,
     "cli": 10,
 }
 PKG = Path(openev.__file__).parent
