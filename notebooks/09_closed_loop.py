@@ -158,7 +158,8 @@ vals = {}
 for sc in order:
     tag = sc.replace("_", "")
     for c, ct in (("rule_based_tuned", "Tuned"), ("mpc", "Mpc")):
-        for col, name in (("t_air_C", "Tair"), ("f_fresh", "Fresh"), ("u_pump", "Pump"), ("s_batt", "Share")):
+        for col, name in (("t_air_C", "Tair"), ("f_fresh", "Fresh"), ("u_pump", "Pump"), ("s_batt", "Share"),
+                          ("u_comp", "Comp"), ("q_batt_kWh", "Qbatt"), ("pmv_mean", "Pmv")):
             vals[f"Mech{tag}{ct}{name}"] = (float(mi.loc[(sc, c), col]), ".2f" if col != "t_air_C" else ".1f")
 report.write_values("mechanism", vals)
 mech

@@ -259,6 +259,12 @@ def closed_loop(runs: pd.DataFrame) -> Derived:
                            "tuned": "tuned", "mpc": "MPC", "diff_tuned": "MPC $-$ tuned",
                            "gain_tuned_pct": "vs tuned [\\%]", "gain_default_pct": "vs default [\\%]"},
               raw_latex=("metric", "unit"))
+    for m, name in METRIC_MACROS.items():
+        for sc in scenarios.SCENARIOS:
+            tag = sc.replace("_", "")
+            vals[f"GainTuned{tag}{name}"] = (float(mag[(mag.scenario == sc) & (mag.metric == m)].gain_tuned_pct.iloc[0]), ".1f")
+            vals[f"GainDefault{tag}{name}"] = (float(mag[(mag.scenario == sc) & (mag.metric == m)].gain_default_pct.iloc[0]),
+                                               ".1f")
     # what the tuned baseline changed, in the evaluation: energy and comfort of both rule-based rows
     kd = kpi.set_index(["scenario", "controller"])
     for sc in scenarios.SCENARIOS:
@@ -347,20 +353,38 @@ def _interp_front(x, y, at):
     return float(np.interp(at, x, y)) if x[0] <= at <= x[-1] else float("nan")
 
 
+def _at_equal(rb, mpc, rb0, mpc0, x, y):
+    """The MPC's saving in ``y`` at equal ``x`` (both lower-is-better) and how it was found: on the tuned
+    baseline's front interpolated at the MPC's ``x``; else on the MPC's front interpolated at the baseline's;
+    else, where the fronts do not overlap in ``x``, whether the MPC dominates (better in both) every
+    baseline point, with the difference between the two evaluated designs."""
+    v = _interp_front(rb[x], rb[y], mpc0[x])
+    if np.isfinite(v):
+        return v - mpc0[y], "on the baseline's front"
+    v = _interp_front(mpc[x], mpc[y], rb0[x])
+    if np.isfinite(v):
+        return rb0[y] - v, "on the MPC's front"
+    if (mpc0[x] < rb[x]).all() and (mpc0[y] < rb[y]).all():
+        return rb0[y] - mpc0[y], "MPC dominates"
+    return float("nan"), "fronts do not overlap"
+
+
 def equal_comfort(fr: pd.DataFrame) -> pd.DataFrame:
-    """Per family: the energy the tuned baseline's front needs at the MPC's comfort (interpolated between its
-    offsets) minus the MPC's, and the comfort it reaches at the MPC's energy minus the MPC's (NaN where the MPC's
-    point lies outside the front's range)."""
+    """Per family: the energy the MPC saves at equal comfort (PMV RMS) and the comfort it gains at equal
+    energy, by :func:`_at_equal` (interpolation along a front, never extrapolation; where the MPC dominates
+    every point of the baseline's front, the difference between the evaluated designs, a lower bound
+    on neither axis but a dominance)."""
     rows = []
     for sc, g in fr.groupby("scenario", sort=False):
-        rb = g[g.controller == "rule_based_tuned"]
-        mpc = g[(g.controller == "mpc") & (g.knob == 1.0)].iloc[0]
-        e_rb = _interp_front(rb.comfort_rmse, rb.energy_kWh, mpc.comfort_rmse)
-        c_rb = _interp_front(rb.energy_kWh, rb.comfort_rmse, mpc.energy_kWh)
-        rows.append({"scenario": sc, "mpc_energy_kWh": mpc.energy_kWh, "mpc_comfort_rmse": mpc.comfort_rmse,
-                     "rb_energy_at_mpc_comfort_kWh": e_rb, "energy_saved_kWh": e_rb - mpc.energy_kWh,
-                     "energy_saved_pct": 100.0 * (e_rb - mpc.energy_kWh) / e_rb,
-                     "rb_comfort_at_mpc_energy": c_rb, "comfort_gained": c_rb - mpc.comfort_rmse})
+        rb, mpc = g[g.controller == "rule_based_tuned"], g[g.controller == "mpc"]
+        rb0, mpc0 = rb[rb.knob == 0.0].iloc[0], mpc[mpc.knob == 1.0].iloc[0]
+        saved, how_e = _at_equal(rb, mpc, rb0, mpc0, "comfort_rmse", "energy_kWh")
+        gained, how_c = _at_equal(rb, mpc, rb0, mpc0, "energy_kWh", "comfort_rmse")
+        ref_e = rb0.energy_kWh if how_e != "on the baseline's front" else saved + mpc0.energy_kWh
+        rows.append({"scenario": sc, "mpc_energy_kWh": mpc0.energy_kWh, "mpc_comfort_rmse": mpc0.comfort_rmse,
+                     "rb_energy_kWh": rb0.energy_kWh, "rb_comfort_rmse": rb0.comfort_rmse,
+                     "energy_saved_kWh": saved, "energy_saved_pct": 100.0 * saved / ref_e, "energy_how": how_e,
+                     "comfort_gained": gained, "comfort_how": how_c})
     return pd.DataFrame(rows)
 
 
@@ -371,30 +395,42 @@ def pareto(runs: pd.DataFrame, par: pd.DataFrame) -> Derived:
     out.table(fr, "tab10i_fronts", formats={"knob": "g", "energy_kWh": ".3f", "comfort_rmse": ".3f"})
     eq = equal_comfort(fr)
     out.table(eq, "tab10j_equal_comfort", display=eq.assign(scenario=eq.scenario.map(scenario_label))[
-                  ["scenario", "mpc_comfort_rmse", "mpc_energy_kWh", "rb_energy_at_mpc_comfort_kWh", "energy_saved_kWh",
-                   "energy_saved_pct", "rb_comfort_at_mpc_energy", "comfort_gained"]],
-              formats={c: ".3f" for c in eq.columns if c != "scenario"} | {"energy_saved_pct": "+.1f",
-                                                                          "energy_saved_kWh": "+.3f", "comfort_gained": "+.3f"},
-              tex_columns={"scenario": "scenario", "mpc_comfort_rmse": "MPC PMV RMS", "mpc_energy_kWh": "MPC [kWh]",
-                           "rb_energy_at_mpc_comfort_kWh": "tuned at equal comfort [kWh]",
-                           "energy_saved_kWh": "saved [kWh]", "energy_saved_pct": "saved [\\%]",
-                           "rb_comfort_at_mpc_energy": "tuned PMV RMS at equal energy",
-                           "comfort_gained": "PMV RMS gained"})
-    inside = eq.dropna(subset=["energy_saved_kWh"])
+                  ["scenario", "rb_comfort_rmse", "rb_energy_kWh", "mpc_comfort_rmse", "mpc_energy_kWh", "energy_saved_kWh",
+                   "energy_saved_pct", "energy_how", "comfort_gained", "comfort_how"]],
+              formats={"rb_comfort_rmse": ".3f", "rb_energy_kWh": ".3f", "mpc_comfort_rmse": ".3f", "mpc_energy_kWh": ".3f",
+                       "energy_saved_kWh": "+.3f", "energy_saved_pct": "+.0f", "comfort_gained": "+.3f"},
+              tex_columns={"scenario": "scenario", "rb_comfort_rmse": "tuned PMV RMS", "rb_energy_kWh": "tuned [kWh]",
+                           "mpc_comfort_rmse": "MPC PMV RMS", "mpc_energy_kWh": "MPC [kWh]",
+                           "energy_saved_kWh": "saved at equal comfort [kWh]", "energy_saved_pct": "[\\%]",
+                           "energy_how": "found", "comfort_gained": "PMV RMS gained at equal energy",
+                           "comfort_how": "found"})
     vals = {"ParetoSeeds": (len(ex.PARETO_SEEDS), "d"), "ParetoOffsetMin": (min(ex.PARETO_OFFSETS_K), ".1f"),
             "ParetoOffsetMax": (max(ex.PARETO_OFFSETS_K), ".1f"),
             "ParetoScaleMin": (min(ex.PARETO_COMFORT_SCALES), "g"), "ParetoScaleMax": (max(ex.PARETO_COMFORT_SCALES), "g"),
-            "EqualComfortInside": (len(inside), "d"),
-            "EqualComfortSavedPositive": (int((inside.energy_saved_kWh > 0).sum()), "d"),
-            "EqualEnergyInside": (int(eq.comfort_gained.notna().sum()), "d"),
+            "EqualComfortFound": (int(eq.energy_saved_kWh.notna().sum()), "d"),
+            "EqualComfortSavedPositive": (int((eq.energy_saved_kWh > 0).sum()), "d"),
+            "EqualComfortDominates": (int((eq.energy_how == "MPC dominates").sum()), "d"),
+            "EqualComfortNoOverlap": (int((eq.energy_how == "fronts do not overlap").sum()), "d"),
+            "EqualEnergyFound": (int(eq.comfort_gained.notna().sum()), "d"),
             "EqualEnergyGainedPositive": (int((eq.comfort_gained > 0).sum()), "d")}
     for r in eq.itertuples():
         tag = r.scenario.replace("_", "")
-        vals[f"EqComfortSaved{tag}"] = (r.energy_saved_kWh, "+.2f") if np.isfinite(r.energy_saved_kWh) else "outside"
-        vals[f"EqComfortSavedPct{tag}"] = (r.energy_saved_pct, "+.0f") if np.isfinite(r.energy_saved_pct) else "outside"
+        ok = np.isfinite(r.energy_saved_kWh)
+        vals[f"EqComfortSaved{tag}"] = (r.energy_saved_kWh, ".2f") if ok else "none"
+        vals[f"EqComfortSavedPct{tag}"] = (r.energy_saved_pct, ".0f") if ok else "none"
+        vals[f"EqComfortHow{tag}"] = r.energy_how
+        vals[f"FrontEnergyDiff{tag}"] = (r.rb_energy_kWh - r.mpc_energy_kWh, ".2f")
+        vals[f"FrontComfortDiff{tag}"] = (r.mpc_comfort_rmse - r.rb_comfort_rmse, ".3f")
     out.values("pareto", vals)
     out.frames["fronts"], out.frames["equal"] = fr, eq
     return out
+
+
+def _cell_words(cells: pd.DataFrame, col: str) -> str:
+    """Scenario x metric cells in words for the paper ("the comfort RMSE of HO Tampa humid ($-7.2$\\,\\%)")."""
+    words = [f"the {metrics.LABELS[r.metric][0].lower() + metrics.LABELS[r.metric][1:]} of {scenario_label(r.scenario)} "
+             f"(${getattr(r, col):.1f}$\\,\\%)" for r in cells.itertuples()]
+    return ", ".join(words[:-1]) + " and " + words[-1] if len(words) > 1 else words[0] if words else "none"
 
 
 def heldout(held: pd.DataFrame) -> Derived:
@@ -423,7 +459,11 @@ def heldout(held: pd.DataFrame) -> Derived:
         "HeldoutWorstGain": (float(mag.gain_tuned_pct.min()), ".1f"),
         "HeldoutWorstCell": f"{scenario_label(mag.loc[mag.gain_tuned_pct.idxmin(), 'scenario'])}/"
                             f"{metrics.LABELS[mag.loc[mag.gain_tuned_pct.idxmin(), 'metric']]}",
-        "HeldoutViolationsMpc": (float(held[held.controller == "mpc"].violation_s.sum()), ".0f")})
+        "HeldoutViolationsMpc": (float(held[held.controller == "mpc"].violation_s.sum()), ".0f"),
+        "HeldoutViolationRunsMpc": (int((held[held.controller == "mpc"].violation_s > 0).sum()), "d"),
+        "HeldoutNotPositiveList": _cell_words(mag[mag.gain_tuned_pct <= 0].sort_values("gain_tuned_pct"), "gain_tuned_pct"),
+        "HeldoutNotPositiveDefaultList": _cell_words(mag[mag.gain_default_pct <= 0].sort_values("gain_default_pct"),
+                                                     "gain_default_pct")})
     out.frames["gains"] = ex.gains(held)
     return out
 
@@ -592,6 +632,8 @@ def design(design_runs: pd.DataFrame) -> Derived:
         "DesignAirLowAllSeeds": all_seeds("air_floor_0.20"), "DesignAirHighAllSeeds": all_seeds("air_floor_0.25"),
         "DesignWeightsAllSeeds": all_seeds("weights"), "DesignAirLowWorstSeed": worst_seed("air_floor_0.20"),
         "DesignSelectedWorstSeed": (float(sel.iloc[-1].worst_seed_gain_pct), ".2f"),
+        "DesignSelectedWorstMean": (float(sel.iloc[-1].worst_mean_gain_pct), ".1f"),
+        "DesignSelectedWorstCell": sel.iloc[-1].worst_cell,
         "DesignFloorAllSeeds": all_seeds("air_floor_0.22"), "DesignFloorWorstSeed": worst_seed("air_floor_0.22"),
         "MpcOffsetGain": (cfg.offset_gain, ".1f"),
         "DesignOffsetAllSeeds": all_seeds("offset_free"), "DesignOffsetWorstSeed": worst_seed("offset_free"),

@@ -19,17 +19,31 @@ def test_energy_saved_at_equal_comfort_interpolates_the_baselines_front():
     # the baseline's front: energy 3 - 2 * PMV RMS between PMV RMS 0.5 and 1.0; the MPC at 0.6 with 1.5 kWh
     fr = _front("X", {-1.0: (0.5, 2.0), 0.0: (0.75, 1.5), 1.0: (1.0, 1.0)}, {1.0: (0.6, 1.5), 2.0: (0.4, 2.2)})
     eq = derived.equal_comfort(fr).iloc[0]
-    assert eq.rb_energy_at_mpc_comfort_kWh == pytest.approx(3.0 - 2.0 * 0.6)
-    assert eq.energy_saved_kWh == pytest.approx(1.8 - 1.5)
+    assert eq.energy_how == "on the baseline's front"
+    assert eq.energy_saved_kWh == pytest.approx(3.0 - 2.0 * 0.6 - 1.5)
     assert eq.energy_saved_pct == pytest.approx(100 * 0.3 / 1.8)
     # at the MPC's 1.5 kWh the front reaches PMV RMS 0.75: the MPC is 0.15 more comfortable
-    assert eq.comfort_gained == pytest.approx(0.15)
+    assert eq.comfort_how == "on the baseline's front" and eq.comfort_gained == pytest.approx(0.15)
 
 
-def test_a_point_outside_the_front_is_not_extrapolated():
-    fr = _front("X", {0.0: (0.8, 1.0), 1.0: (1.0, 0.8)}, {1.0: (0.3, 2.0)})
+def test_the_mpcs_front_is_used_when_the_baseline_does_not_reach_the_mpcs_comfort():
+    # the baseline's front spans PMV RMS 0.8-1.0; the MPC's spans 0.7-0.9 with energy 1.0 + (0.9 - c) * 2
+    fr = _front("X", {0.0: (0.85, 2.0), 1.0: (1.0, 1.8)}, {1.0: (0.7, 1.4), 2.0: (0.9, 1.0)})
     eq = derived.equal_comfort(fr).iloc[0]
-    assert np.isnan(eq.energy_saved_kWh) and np.isnan(eq.comfort_gained)
+    assert eq.energy_how == "on the MPC's front"
+    assert eq.energy_saved_kWh == pytest.approx(2.0 - (1.0 + 0.05 * 2.0))
+
+
+def test_a_point_outside_both_fronts_is_not_extrapolated():
+    # the MPC cheaper but less comfortable than every baseline point: no equal-comfort number
+    fr = _front("X", {0.0: (0.8, 1.0), 1.0: (0.9, 0.8)}, {1.0: (1.3, 0.5), 2.0: (1.2, 0.6)})
+    eq = derived.equal_comfort(fr).iloc[0]
+    assert eq.energy_how == "fronts do not overlap" and np.isnan(eq.energy_saved_kWh)
+    # better on both axes than every baseline point: dominance, with the difference to the nominal designs
+    fr = _front("X", {0.0: (0.8, 1.0), 1.0: (0.9, 0.8)}, {1.0: (0.5, 0.5), 2.0: (0.4, 0.6)})
+    eq = derived.equal_comfort(fr).iloc[0]
+    assert eq.energy_how == "MPC dominates" and eq.energy_saved_kWh == pytest.approx(0.5)
+    assert eq.comfort_how == "MPC dominates" and eq.comfort_gained == pytest.approx(0.3)
 
 
 def test_mechanism_summary_of_a_constructed_trajectory():
