@@ -354,7 +354,8 @@ class Case:
 
 def cases(p: PlantParams) -> list[Case]:
     """The hot-soak case (parked, HVAC off, Golden TMY3 summer morning to afternoon, heading-averaged,
-    starting at ambient) and the pull-down cases of scenarios A and E (soaked start, sustained cooling)."""
+    starting at ambient) and the pull-down cases of scenarios A and E (the files' own trips, seed 0: soaked
+    start, sustained cooling)."""
     ext = scenarios.exterior_base(SOAK, SOAK_S + 1, None, p.body)
     w_amb, p_amb = scenarios.ambient_humidity(SOAK, SOAK_S + 1)
     cols = {"p_trac_W": 0.0, "n_occ": 0.0, "v_air_m_s": ext["wind_m_s"], "w_amb": w_amb, "p_amb_Pa": p_amb} | {
@@ -364,7 +365,9 @@ def cases(p: PlantParams) -> list[Case]:
     out = [Case("soak", "hot soak, parked (Golden, 20 Jul 08-14 h)", np.zeros((SOAK_S, 5)), d, t0, t0, t0)]
     ix = {k: STATES.index(k) for k in ("t_air_K", "t_trim_K", "t_env_K")}
     for key in ("A", "E"):
-        sc = scenarios.get(key)
+        # the scenario file's own trip, not a family's draw: the reduction's cases are fixed, whatever trip a
+        # seed of the family drives (the plant's cabin parameters are identified on these)
+        sc = dataclasses.replace(scenarios.get(key), family=None)
         dd = sc.disturbances(0, p.vehicle, p.body)[list(DISTURBANCES)].to_numpy()[:-1]
         x0 = sc.initial_state(0)
         out.append(Case(f"pulldown_{key}", f"pull-down, scenario {key}", np.tile(PULLDOWN_U, (len(dd), 1)),
