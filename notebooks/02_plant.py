@@ -68,12 +68,11 @@ for j, sc in enumerate(scenarios.SCENARIOS.values()):
     else:
         ax2.set_yticklabels([])
     ax.set_title(sc.label, fontsize=10)
-    amb = np.array([k_to_c(r.t_amb_K) for r in runs])
-    sol = np.array([r.i_sol_W_m2 for r in runs])
-    axes[1, j].fill_between(t, amb.min(0), amb.max(0), color="C0", alpha=0.3, lw=0)
-    axes[1, j].plot(t, amb[0], color="C0", lw=0.8)
-    axes[2, j].fill_between(t, sol.min(0), sol.max(0), color="C1", alpha=0.3, lw=0)
-    axes[2, j].plot(t, sol[0], color="C1", lw=0.8)
+    # every seed is another trip of the family (another day, hour, length): thin lines, seed 0 bold
+    for k, r in enumerate(runs):
+        tk = r.time_s / 60
+        axes[1, j].plot(tk, k_to_c(r.t_amb_K), color="C0", lw=0.8 if k == 0 else 0.3, alpha=1.0 if k == 0 else 0.4)
+        axes[2, j].plot(tk, r.i_sol_W_m2, color="C1", lw=0.8 if k == 0 else 0.3, alpha=1.0 if k == 0 else 0.4)
     # what the body sees beyond the dry-bulb: the sky's long-wave deficit and the sun the glazing transmits
     axes[3, j].plot(t, runs[0].t_amb_K - runs[0].t_sky_K, color="C4", lw=0.8, label="$T_{amb}-T_{sky}$ [K]")
     axes[3, j].plot(t, runs[0].q_glaz_W / 10, color="C1", lw=0.8, ls="--", label="$Q_{tr}$ [10 W]")
@@ -83,7 +82,8 @@ axes[1, 0].set_ylabel(r"$T_{amb}$ [$^\circ$C]")
 axes[2, 0].set_ylabel(r"$I_{sol}$ [W/m$^2$]")
 axes[3, 0].set_ylabel("exterior")
 axes[3, 0].legend(fontsize=7)
-fig.suptitle("Scenario disturbances (seed 0; band: 15 seeds)", y=1.0)
+fig.suptitle("Scenario families: seed 0's trip (speed, traction, exterior) and the ambient and sun of 15 trips "
+             "(thin lines)", y=1.0)
 fig.tight_layout()
 report.save_figure(fig, "fig01_scenarios")
 

@@ -36,12 +36,12 @@ def _worst(df, col):
     return f"{r['scenario']}/{r['metric']}"
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop and the re-reduced cabin, 26/30: A's comfort -4.9 % "
-                   "(PMV RMS 1.81 vs 1.72 for 1.555 vs 1.915 kWh: the latent load of SC03's humid air takes capacity and "
-                   "the MPC settles for a warmer, wetter cabin), REAL_hot's comfort -2.1 % (1.278 vs 1.252 for 1.247 vs "
-                   "1.668 kWh), REAL_cold's energy -1.5 % (4.877 vs 4.805 kWh for PMV RMS 2.09 vs 2.71 and a gradient of "
-                   "0.28 vs 1.81 K) and E's comfort -0.2 % (2.558 vs 2.554); the design, frozen before these runs, showed "
-                   "the first three on the development seeds (-4.8, -2.9, -1.4 %; E's comfort was positive there)")
+@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol (15 differing trips per family, the tuned baseline, the "
+                   "design frozen before the evaluation), 27/30: C's comfort -42.9 % (PMV RMS 0.524 vs 0.379 for 1.15 vs "
+                   "2.11 kWh: the MPC holds 25.5 degC where the tuned baseline's PMV-neutral target is 23.6 degC), E's "
+                   "comfort -4.9 % (2.323 vs 2.245) and A's comfort -3.4 % (2.250 vs 2.186), where both controllers pull "
+                   "a soaked cabin down at full blower and the MPC eases the compressor (0.80 vs 1.00 after the pull-down) "
+                   "for 12-13 % less energy (0.20 and 0.31 kWh); against the production default also 27/30")
 def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     n_pos = int((stats.mean_gain_pct > 0).sum())
     neg = stats[stats.mean_gain_pct <= 0]
@@ -52,10 +52,9 @@ def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop and the re-reduced cabin, 25/30 (max p_Holm 0.14, "
-                   "min rank-biserial -1.00): A's comfort and REAL_cold's energy are significant and unanimous the other "
-                   "way (all 15 seeds), REAL_hot's comfort nearly so (r -0.95), E's comfort is mixed (p_Holm 0.14, r -0.45) "
-                   "and A's gradient is +38 % but not unanimous (r 0.83); the MPC's design was frozen before these runs")
+@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol, 17/30 (max p_Holm 0.84, min rank-biserial -1.00): "
+                   "with trips that differ, 13 cells are not unanimous over the 15 trips, among them the three comfort cells "
+                   "that go against the MPC (C's unanimously) and REAL_hot's comfort, a near tie (+1.3 %, p_Holm 0.84)")
 def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert set(stats.n) == {len(ex.MAIN_SEEDS)}
     good = (stats.p_holm < 0.01) & (stats.rbc == 1.0)
@@ -65,11 +64,10 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop and the re-reduced cabin, 563/660 over 22 variants "
-                   "(worst battery.r0_ref_ohm*0.8 A/grad_mean_K -24.6 %, a gradient of hundredths of a kelvin): the four "
-                   "cells that fail unperturbed fail under most variants (A's comfort 22/22, -3.1 to -6.4 %; REAL_cold's "
-                   "energy 21/22, -0.16 to -3.3 %; REAL_hot's comfort 21/22, down to -10.6 %; E's comfort 19/22, down to "
-                   "-3.7 %), plus A's gradient (13) and REAL_cold's CO2 (1, -0.00 %)")
+@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol (fresh seeds 300-301, the tuned baseline), 574/660 "
+                   "over 22 variants (worst heat_pump.cop_cool_ref*0.8 C/comfort_rmse -49.8 %): every one of the 86 "
+                   "exceptions is a comfort cell (A, C and E 22/22 variants each, REAL_hot 20/22); energy, CO2, gradient "
+                   "and health stay positive under every variant")
 def test_g11_gains_stay_positive_under_perturbation(gate):
     means = ex.sensitivity_cells(ex.load("sensitivity")).reset_index()
     n_pos = int((means.gain_pct > 0).sum())
@@ -80,6 +78,11 @@ def test_g11_gains_stay_positive_under_perturbation(gate):
     assert ok
 
 
+@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol, 291 s over the MPC runs: 283 s of the cabin outside "
+                   "its limits after the pull-down in one cold trip of the Koopman-model MPC (ablation, REAL_cold seed 2) "
+                   "and 8 s of a fogged windshield in one held-out trip of the paper's MPC (HO_long_mixed seed 11: on a "
+                   "mild humid morning, the shield's cooling-mode defog action switches the compressor on and the cold "
+                   "supply air takes the glass below the cabin's dew point for seconds)")
 def test_g13_shielded_mpc_never_violates_a_hard_limit(gate):
     frames = [ex.load(e) for e in ex.EXPERIMENTS]
     mpc = pd.concat([f[f.controller == "mpc"] for f in frames])

@@ -50,17 +50,17 @@ def test_every_scenario_runs_on_the_fmu(gate):
             frame, k = episode.run_episode(sc, control.RuleBased(), 0, plant_model=plant_fmu, params=P)
         finally:
             plant_fmu.close()
-        if np.isfinite(frame.select_dtypes("number").to_numpy()).all() and len(frame) == sc.duration_s + 1:
+        if np.isfinite(frame.select_dtypes("number").to_numpy()).all() and len(frame) == sc.trip(0).duration_s + 1:
             done.append(key)
     ok = gate("G12", "scenarios run closed loop on the FMU (rule-based)", CLAIM, f"{len(done)}/6: {', '.join(done)}",
               "6/6", len(done) == 6)
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="with humidity in the loop and the re-reduced cabin, 26/30 on the FMU (seed 0): "
-                   "A's comfort -4.3 %, E's comfort -0.7 % and REAL_cold's energy -1.3 %, cells that fail on the Python "
-                   "plant (G09), and A's gradient -6.9 % (a gradient of hundredths of a kelvin); max FMU-Python gap "
-                   "6.1 pp; the FMU agrees with the Python references open loop (G12's cross-check)")
+@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol, 25/30 on the FMU (seed 0, against the tuned "
+                   "baseline): the comfort of C (-34.5 %), E (-11.8 %) and A (-1.7 %), cells that fail on the Python plant "
+                   "(G09), and REAL_cold's CO2 (-2.9 %) and health (-4.2 %); max FMU-Python gap 7.7 pp, median 0.4 pp; the "
+                   "FMU agrees with the Python references open loop (G12's cross-check)")
 def test_all_gains_are_positive_on_the_fmu(gate):
     """The gains recomputed from the FMU closed-loop runs of the run engine (results/runs/fmu.csv)."""
     tab = derived.fmu_gains(ex.load(ex.FMU_EXPERIMENT), ex.load("main"))
