@@ -123,34 +123,32 @@ def _band(lo, hi, fmt=".0f", unit="") -> str:
     return f"{lo:{fmt}}--{hi:{fmt}}{unit}" if lo != hi else f"{lo:{fmt}}{unit}"
 
 
+# the family bands that print as "<prefix><lo>--<hi><suffix>": (field, prefix, format, suffix)
+_WEATHER_BANDS = (("t_amb_C", "", ".1f", "\\,$^\\circ$C"), ("i_sol_W_m2", "", ".0f", "\\,W/m$^2$"),
+                  ("rh_pct", "RH ", ".0f", "\\,\\%"))
+_TRIP_BANDS = (("traffic", "speed $\\times$", ".2f", ""), ("n_occ", "", "d", " occ."), ("soc", "SOC ", ".2f", ""))
+
+
+def _band_words(f, bands) -> list[str]:
+    return [f"{prefix}{_band(*getattr(f, k), fmt)}{suffix}" for k, prefix, fmt, suffix in bands if getattr(f, k) is not None]
+
+
 def family_words(sc) -> str:
     """What a seed of the family draws, in words for the scenario tables (:class:`openev.scenarios.Family`)."""
     f = sc.family
     if f is None:
         return "one trip"
-    parts = []
-    if f.day_window_d is not None:
-        parts.append(f"day $\\pm${f.day_window_d}\\,d")
+    parts = [f"day $\\pm${f.day_window_d}\\,d"] if f.day_window_d is not None else []
     if f.start_hour is not None:
         parts.append(f"start {_band(*f.start_hour, '02.0f')}\\,h")
     if f.t_start_C is not None:
         lo, hi = f.t_start_C
         parts.append(f"start $\\le{hi:.0f}\\,^\\circ$C" if lo <= -40 else f"start $\\ge{lo:.0f}\\,^\\circ$C"
                      if hi >= 45 else f"start {_band(lo, hi)}\\,$^\\circ$C")
-    if f.t_amb_C is not None:
-        parts.append(f"{_band(*f.t_amb_C, '.1f')}\\,$^\\circ$C")
-    if f.i_sol_W_m2 is not None:
-        parts.append(f"{_band(*f.i_sol_W_m2)}\\,W/m$^2$")
-    if f.rh_pct is not None:
-        parts.append(f"RH {_band(*f.rh_pct)}\\,\\%")
+    parts += _band_words(f, _WEATHER_BANDS)
     if f.cycles is not None:
         parts.append(f"{_band(*f.n_cycles, 'd')} of {'/'.join(c.upper() for c in f.cycles)}")
-    if f.traffic is not None:
-        parts.append(f"speed $\\times${_band(*f.traffic, '.2f')}")
-    if f.n_occ is not None:
-        parts.append(f"{_band(*f.n_occ, 'd')} occ.")
-    if f.soc is not None:
-        parts.append(f"SOC {_band(*f.soc, '.2f')}")
+    parts += _band_words(f, _TRIP_BANDS)
     return "; ".join(parts)
 
 
