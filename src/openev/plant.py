@@ -329,10 +329,17 @@ def fog_margin_K(x, u, d, p: PlantParams) -> np.ndarray:
     return out.reshape(shape)
 
 
+@kernel
+def cabin_relative_humidity_pct(t_air_K, w, p_amb_Pa):
+    """Relative humidity [%] of the cabin air at ``t_air_K`` with humidity ratio ``w``, capped at saturation."""
+    rh = psychro.relative_humidity_pct(t_air_K, w, p_amb_Pa)
+    return where(rh > 100.0, 100.0, rh)
+
+
 def relative_humidity_pct(x, d) -> np.ndarray:
-    """Relative humidity of the cabin air [%], capped at saturation (``x[..., 8]``, ``d[..., 10]``)."""
+    """:func:`cabin_relative_humidity_pct` of the states ``x[..., 8]`` under the disturbances ``d[..., 10]``."""
     x, d = np.asarray(x, dtype=float), np.asarray(d, dtype=float)
-    return np.minimum(psychro.relative_humidity_pct(x[..., 3], x[..., 7], d[..., 9]), 100.0)
+    return cabin_relative_humidity_pct(x[..., 3], x[..., 7], d[..., 9])
 
 
 def observe(x, p: PlantParams) -> np.ndarray:

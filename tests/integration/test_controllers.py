@@ -387,3 +387,42 @@ def test_a_controller_on_measured_signals_gets_a_converging_state_estimate():
     assert np.median(err[:, 1]) < 1.0 and np.median(err[:, 2]) < 1.0  # core and surface, apart
     assert np.median(err[:, 4]) < 2.0 and np.median(err[:, 6]) < 3.0  # interior and envelope: never measured
     assert np.abs(est[0, 4] - true[0, 4]) > np.median(err[:, 4])  # it did converge from its first guess
+
+
+def test_the_compiled_cost_is_the_sum_of_its_terms_from_the_numpy_kernels():
+    """:func:`control.stage_cost` (compiled, candidate by candidate) against its terms summed from the
+    same physics functions called from numpy on whole arrays, on random plans of a winter and a
+    summer instant, with PMV on every other step and the fog margin on the first three of those."""
+    from openev.physics import air, battery, comfort, heatpump
+    from openev.units import J_PER_KWH
+    from openev.vocabulary import CONTROL_DT_S
+
+    rng = np.random.default_rng(11)
+    w = control.CostWeights()
+    for t_amb, t_cab in ((-10.0, 18.0), (35.0, 30.0)):
+        o = obs(t_amb=c_to_k(t_amb).item(), t_cab=c_to_k(t_cab).item())
+        n, h = 7, 8
+        xs = np.tile(o.x, (n, h + 1, 1)) + rng.normal(0.0, 1.0, (n, h + 1, len(o.x))) * [0, 2, 2, 3, 3, 200, 3, 0]
+        xs[..., 7] = o.x[7] * rng.uniform(0.5, 2.0, (n, h + 1))
+        us = rng.uniform(0.0, 1.0, (n, h, 5))
+        d = np.tile(o.d, (h, 1))
+        got = control.stage_cost(xs, us, o.u_prev, d, o, w, pmv_stride=2, fog_steps=6)
+        p, x = o.params, xs[:, 1:]
+        cool = heatpump.is_cooling(d[:, 1], p.heat_pump)
+        e = sum(heatpump.electrical_power_W(us[..., 0], us[..., 1], us[..., 2], cool, p.heat_pump)) * CONTROL_DT_S / J_PER_KWH
+        tb, grad = battery.mean_temperature(x[..., 1], x[..., 2], p.battery), np.abs(x[..., 1] - x[..., 2])
+        j = (w.energy * e + w.t_batt * np.maximum(tb - w.t_batt_soft_K, 0) ** 2
+             + w.t_batt_cold * np.maximum(w.t_batt_soft_min_K - tb, 0) ** 2
+             + w.grad * grad + w.grad_viol * np.maximum(grad - w.grad_soft_K, 0) ** 2
+             + w.soh * battery.aging_severity(x[..., 1], 0.0, p.battery)
+             + w.co2 * air.rebreathed_fraction(x[..., 5], p.air)
+             + w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0) / 100) ** 2
+             + w.move * (np.diff(np.concatenate([np.tile(o.u_prev, (n, 1, 1)), us], axis=1), axis=1) ** 2).sum(-1))
+        k = np.arange(1, h, 2)  # the PMV steps
+        t_rad, v = comfort.cabin_comfort_inputs(x[:, k, 4], x[:, k, 6], us[:, k, 1], p.comfort)
+        pmv = comfort.pmv_ppd(x[:, k, 3], t_rad, v, plant.relative_humidity_pct(x[:, k], d[k]), o.scenario.met,
+                              o.scenario.clo)[0]
+        jp = 2 * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0) ** 2)
+        fog = np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(x[:, k[:3]], us[:, k[:3]], d[k[:3]], p), 0) ** 2
+        jp[:, :3] += 2 * w.fog * fog
+        np.testing.assert_allclose(got, j.sum(axis=1) + jp.sum(axis=1), rtol=1e-12)

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .. import plant
 from ..params import PlantParams
 from ..physics import air, battery, comfort, heatpump
-from ..units import J_PER_KWH, c_to_k
+from ..physics.kernel import compiled_params, compiled_record
+from ..units import J_PER_KWH, ZERO_C_K, c_to_k
 from ..vocabulary import CONTROL_DT_S, N_U, Observation
 
 PMV_STRIDE = 2  # the MPC cost evaluates PMV on every PMV_STRIDE-th horizon step
@@ -71,39 +73,59 @@ def stage_cost(xs, us, u_prev, d, obs: Observation, w: CostWeights, pmv_stride: 
     command ``u_prev[5]`` or ``[N, 5]``, forecast ``d[H, 10]`` or ``[N, H, 10]``.  PMV (and the fog
     margin) are evaluated on every ``pmv_stride``-th step and weighted by it: the MPC's horizon uses
     :data:`PMV_STRIDE`, a single step (the environment's reward) must pass 1; the fog margin on the
-    first ``fog_steps`` steps."""
+    first ``fog_steps`` steps.  Compiled, candidate by candidate (:func:`_stage_cost_rows`)."""
     if pmv_stride < 1:
         raise ValueError(f"pmv_stride must be a positive integer, got {pmv_stride}")
-    p, s = obs.params, obs.scenario
-    b = p.battery
-    x = xs[:, 1:]
-    cooling = heatpump.is_cooling(d[..., 1], p.heat_pump)
-    p_comp, p_blow, p_pump = heatpump.electrical_power_W(us[..., 0], us[..., 1], us[..., 2], cooling, p.heat_pump)
-    e_kwh = (p_comp + p_blow + p_pump) * CONTROL_DT_S / J_PER_KWH
-    t_batt = battery.mean_temperature(x[..., 1], x[..., 2], b)
-    grad = np.abs(x[..., 1] - x[..., 2])
-    j = w.energy * e_kwh
-    j += w.t_batt * np.maximum(t_batt - w.t_batt_soft_K, 0.0) ** 2
-    j += w.t_batt_cold * np.maximum(w.t_batt_soft_min_K - t_batt, 0.0) ** 2
-    j += w.grad * grad + w.grad_viol * np.maximum(grad - w.grad_soft_K, 0.0) ** 2
-    j += w.soh * battery.aging_severity(x[..., 1], 0.0, b)
-    # PMV on every other step (the cabin moves little in 10 s; PMV is the costliest term),
-    # unclipped: beyond the +-3 ends of the scale it keeps growing, so a hot-soaked cabin
-    # still shows the planner which way is better
-    xc, uc = x[:, pmv_stride - 1::pmv_stride], us[:, pmv_stride - 1::pmv_stride]
-    dc = np.broadcast_to(d, x.shape[:2] + d.shape[-1:])[:, pmv_stride - 1::pmv_stride]
-    t_rad, v = comfort.cabin_comfort_inputs(xc[..., 4], xc[..., 6], uc[..., 1], p.comfort)
-    pmv = comfort.pmv_ppd(xc[..., 3], t_rad, v, plant.relative_humidity_pct(xc, dc), s.met, s.clo)[0]
-    j_pmv = pmv_stride * (w.pmv * pmv ** 2 + w.pmv_viol * np.maximum(np.abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
-    nf = max(fog_steps // pmv_stride, 1)  # the windshield over the next two minutes (fog builds in seconds; the shield guards it)
-    fog = np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(xc[:, :nf], uc[:, :nf], dc[:, :nf], p), 0.0) ** 2
-    j_pmv[:, :nf] += pmv_stride * w.fog * fog
-    j += w.co2 * air.rebreathed_fraction(x[..., 5], p.air)
-    j += w.co2_viol * (np.maximum(x[..., 5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
-    u0 = np.broadcast_to(np.asarray(u_prev, dtype=float).reshape(-1, 1, N_U), (len(us), 1, N_U))
-    du = np.diff(np.concatenate([u0, us], axis=1), axis=1)
-    j += w.move * (du ** 2).sum(axis=2)
-    return j.sum(axis=1) + j_pmv.sum(axis=1)
+    xs, us = np.asarray(xs, dtype=float), np.asarray(us, dtype=float)
+    n, h = us.shape[:2]
+    if xs.shape[:2] != (n, h + 1):
+        raise ValueError(f"stage_cost: states {xs.shape} do not match commands {us.shape} (need [N, H+1, 8])")
+    d = np.asarray(d, dtype=float)
+    d = np.broadcast_to(d, (n,) + d.shape[-2:])
+    u0 = np.broadcast_to(np.asarray(u_prev, dtype=float).reshape(-1, N_U), (n, N_U))
+    out = np.empty(n)
+    _stage_cost_rows(xs, us, u0, d, compiled_params(obs.params), compiled_record(w), float(obs.scenario.met),
+                     float(obs.scenario.clo), int(pmv_stride), max(fog_steps // pmv_stride, 1), out)
+    return out
+
+
+@numba.njit(cache=True)
+def _stage_cost_rows(xs, us, u_prev, d, pv, wv, met, clo, stride, n_fog, out):
+    """:func:`stage_cost` of each row into ``out``: per step the HVAC energy, the pack's temperature,
+    gradient and aging, the CO2 dose and peak, the move from the previous command; on every
+    ``stride``-th step PMV (unclipped: beyond the +-3 ends of the scale it keeps growing, so a
+    hot-soaked cabin still shows the planner which way is better) and, on the first ``n_fog`` of
+    those, the windshield's fog margin below the guard (the next two minutes: fog builds in
+    seconds; the shield guards it), each weighted by ``stride``."""
+    p, w = pv[0], wv[0]
+    b, hp = p.battery, p.heat_pump
+    for r in range(us.shape[0]):
+        j, j_pmv = 0.0, 0.0
+        for k in range(us.shape[1]):
+            x, u, dk = xs[r, k + 1], us[r, k], d[r, k]
+            cooling = heatpump.is_cooling(dk[1], hp)
+            p_comp, p_blow, p_pump = heatpump.electrical_power_W(u[0], u[1], u[2], cooling, hp)
+            j += w.energy * (p_comp + p_blow + p_pump) * CONTROL_DT_S / J_PER_KWH
+            t_batt = battery.mean_temperature(x[1], x[2], b)
+            grad = abs(x[1] - x[2])
+            j += w.t_batt * max(t_batt - w.t_batt_soft_K, 0.0) ** 2
+            j += w.t_batt_cold * max(w.t_batt_soft_min_K - t_batt, 0.0) ** 2
+            j += w.grad * grad + w.grad_viol * max(grad - w.grad_soft_K, 0.0) ** 2
+            j += w.soh * battery.aging_severity(x[1], 0.0, b)
+            j += w.co2 * air.rebreathed_fraction(x[5], p.air)
+            j += w.co2_viol * (max(x[5] - w.co2_soft_ppm, 0.0) / 100.0) ** 2
+            for i in range(u.shape[0]):
+                du = u[i] - (u_prev[r, i] if k == 0 else us[r, k - 1, i])
+                j += w.move * du * du
+            if (k + 1) % stride == 0:
+                t_rad, v = comfort.cabin_comfort_inputs(x[4], x[6], u[1], p.comfort)
+                rh = plant.cabin_relative_humidity_pct(x[3], x[7], dk[9])
+                pmv = comfort.pmv_scalar(x[3] - ZERO_C_K, t_rad - ZERO_C_K, v, rh, met, clo)
+                j_pmv += stride * (w.pmv * pmv ** 2 + w.pmv_viol * max(abs(pmv) - p.guards.pmv_band, 0.0) ** 2)
+                if k // stride < n_fog:
+                    fog = max(p.guards.fog_guard_K - plant.fog_margin(x, u, dk, p), 0.0)
+                    j_pmv += stride * w.fog * fog * fog
+        out[r] = j + j_pmv
 
 
 def trajectory_cost(frame, scenario, params: PlantParams, w: CostWeights | None = None) -> float:

@@ -23,22 +23,23 @@ def structured_proposals(mean: np.ndarray, lo: np.ndarray, c: "MPCConfig") -> np
     pull-down, the fresh-air floor in a cold cabin -- which random perturbations of a
     six-block plan rarely reach in every block at once).  With ``step_proposals > 0``: the
     mean with one input shifted by +-that amount over the horizon (a coordinate step).
-    Returns ``[M, H, 5]``, ``M`` = 10 per kind enabled.
+    ``mean[..., H, 5]`` (one plan, or one per MPC of a batch); returns ``[..., M, H, 5]``, ``M`` = 10
+    per kind enabled.
     """
-    out = []
     base = np.clip(mean, lo, 1.0)
+    out = []
     for j in range(N_U):
         if c.bound_proposals:
             for bound in (lo[j], 1.0):
                 p = base.copy()
-                p[:, j] = bound
+                p[..., j] = bound
                 out.append(p)
         if c.step_proposals > 0.0:
             for sgn in (-1.0, 1.0):
                 p = base.copy()
-                p[:, j] = np.clip(p[:, j] + sgn * c.step_proposals, lo[j], 1.0)
+                p[..., j] = np.clip(p[..., j] + sgn * c.step_proposals, lo[j], 1.0)
                 out.append(p)
-    return np.array(out).reshape(-1, *mean.shape)
+    return np.stack(out, axis=-3) if out else np.empty(mean.shape[:-2] + (0,) + mean.shape[-2:])
 
 
 def fresh_flow_floor(plans: np.ndarray, q_min) -> np.ndarray:
@@ -53,9 +54,10 @@ def fresh_flow_floor(plans: np.ndarray, q_min) -> np.ndarray:
 
 
 def _block_mean(a: np.ndarray, block: int) -> np.ndarray:
-    """Means of ``a[H, ...]`` over consecutive blocks of ``block`` rows (last block shorter)."""
-    n = -(-len(a) // block)
-    return np.stack([a[i * block:(i + 1) * block].mean(axis=0) for i in range(n)])
+    """Means of ``a[..., H, 5]`` over consecutive blocks of ``block`` steps (last block shorter)."""
+    h = a.shape[-2]
+    n = -(-h // block)
+    return np.stack([a[..., i * block:(i + 1) * block, :].mean(axis=-2) for i in range(n)], axis=-2)
 
 
 @dataclass(frozen=True)
@@ -176,23 +178,27 @@ class CEMMPC:
         heating = c.fresh_flow_min if c.fresh_flow_min_heating is None else c.fresh_flow_min_heating
         return np.where(heatpump.is_cooling(d[:, 1], p.heat_pump), c.fresh_flow_min, heating)
 
-    def _candidates(self, mean, sigma, best_plan, lo, q_min, u_base=None) -> np.ndarray:
-        """One CEM iteration's plans ``[samples, H, 5]``, drawn from this controller's own stream;
-        ``q_min[H]`` is the outside-air flow floor (:meth:`flow_floor`), ``u_base[5]`` the
-        shadow rule-based command (``None``: no baseline proposal)."""
-        c = self.cfg
+    @staticmethod
+    def _candidates(mpcs, mean, sigma, best_plan, lo, q_min, u_base=None) -> np.ndarray:
+        """One CEM iteration's plans ``[B, samples, H, 5]`` of the members ``mpcs``, each member's
+        noise drawn from its own stream; ``mean``, ``sigma``, ``best_plan`` are ``[B, H, 5]``,
+        ``q_min[B, H]`` the outside-air flow floor (:meth:`flow_floor`), ``u_base[B, 5]`` the
+        shadow rule-based commands (``None``: no baseline proposal)."""
+        c = mpcs[0].cfg
         h = c.horizon
         n_blocks = -(-h // c.block)
-        noise = np.repeat(self.rng.standard_normal((c.samples, n_blocks, N_U)), c.block, axis=1)[:, :h]
-        plans = np.clip(mean + sigma * noise, lo, 1.0)
-        plans[0] = np.clip(mean, lo, 1.0)
-        plans[1] = np.clip(best_plan, lo, 1.0)
+        noise = np.stack([m.rng.standard_normal((c.samples, n_blocks, N_U)) for m in mpcs])
+        noise = np.repeat(noise, c.block, axis=2)[:, :, :h]
+        plans = np.clip(mean[:, None] + sigma[:, None] * noise, lo, 1.0)
+        plans[:, 0] = np.clip(mean, lo, 1.0)
+        plans[:, 1] = np.clip(best_plan, lo, 1.0)
         props = structured_proposals(mean, lo, c)
-        plans[2:2 + len(props)] = props
+        n_p = props.shape[1]
+        plans[:, 2:2 + n_p] = props
         if u_base is not None:
-            plans[2 + len(props)] = np.clip(u_base, lo, 1.0)
+            plans[:, 2 + n_p] = np.clip(u_base, lo, 1.0)[:, None, :]
         if np.any(q_min > 0.0):
-            fresh_flow_floor(plans, q_min)
+            fresh_flow_floor(plans, q_min[:, None, :])
         return plans
 
     @staticmethod
@@ -227,34 +233,35 @@ class CEMMPC:
         lo = np.zeros(N_U)
         lo[3] = c.fresh_min
         lo[2] = c.pump_min
-        q_min = [m.flow_floor(d[b], o.params) for b, (m, o) in enumerate(zip(mpcs, observations))]
-        mean = [m.mean for m in mpcs]
-        sigma = [np.full((h, N_U), c.sigma0)] * n_mem
-        best_j, best_plan = [np.inf] * n_mem, [m.best for m in mpcs]
+        q_min = np.stack([m.flow_floor(d[b], o.params) for b, (m, o) in enumerate(zip(mpcs, observations))])
+        mean = np.stack([m.mean for m in mpcs])  # [B, H, 5]
+        sigma = np.full((n_mem, h, N_U), c.sigma0)
+        best_j, best_plan = np.full(n_mem, np.inf), np.stack([m.best for m in mpcs])
+        u_base = np.stack(u_base) if c.baseline_proposal else None
         iters = c.first_iterations if o0.time_s == 0 else c.iterations
+        rows = np.arange(n_mem)
         for it in range(iters):
-            plans = np.concatenate([m._candidates(mean[b], sigma[b], best_plan[b], lo, q_min[b], u_base[b])
-                                    for b, m in enumerate(mpcs)])
-            xs = rollout(m0.model, x0, plans, dd, bias=bias)
-            j_all = stage_cost(xs, plans, u_prev, dd, o0, c.weights)
-            j_all = np.where(np.isfinite(j_all), j_all, np.inf)
+            plans = CEMMPC._candidates(mpcs, mean, sigma, best_plan, lo, q_min, u_base)  # [B, N, H, 5]
+            xs = rollout(m0.model, x0, plans.reshape(n_mem * n, h, N_U), dd, bias=bias)
+            j_all = stage_cost(xs, plans.reshape(n_mem * n, h, N_U), u_prev, dd, o0, c.weights)
+            j_all = np.where(np.isfinite(j_all), j_all, np.inf).reshape(n_mem, n)
             if not np.isfinite(j_all).any():
                 raise FloatingPointError(f"MPC {m0.name!r}: every candidate plan's predicted cost is non-finite at "
                                          f"t = {o0.time_s:g} s (the prediction model {m0.model.name!r} diverged)")
-            for b in range(n_mem):
-                j, pl = j_all[b * n:(b + 1) * n], plans[b * n:(b + 1) * n]
-                order = np.argsort(j, kind="stable")
-                if j[order[0]] < best_j[b]:
-                    best_j[b], best_plan[b] = float(j[order[0]]), pl[order[0]].copy()
-                el = pl[order[:c.elites]]
-                mean[b] = (1.0 - c.smoothing) * el.mean(axis=0) + c.smoothing * mean[b]
-                s = np.maximum(el.std(axis=0), c.sigma_min)
-                sigma[b] = np.repeat(_block_mean(s, c.block), c.block, axis=0)[:h]
+            order = np.argsort(j_all, axis=1, kind="stable")  # each member's candidates, cheapest first
+            j_min = j_all[rows, order[:, 0]]
+            better = j_min < best_j
+            best_j = np.where(better, j_min, best_j)
+            best_plan = np.where(better[:, None, None], plans[rows, order[:, 0]], best_plan)
+            el = plans[rows[:, None], order[:, :c.elites]]  # [B, elites, H, 5]
+            mean = (1.0 - c.smoothing) * el.mean(axis=1) + c.smoothing * mean
+            s = np.maximum(el.std(axis=1), c.sigma_min)
+            sigma = np.repeat(_block_mean(s, c.block), c.block, axis=1)[:, :h]
         out = []
         for b, (m, o) in enumerate(zip(mpcs, observations)):
-            m.mean, m.best = mean[b], best_plan[b]
+            m.mean, m.best = mean[b].copy(), best_plan[b].copy()
             u, fired = m.shield.apply(best_plan[b][0], o, d[b])
-            m._info = {"shield": float(fired), "cost": best_j[b]}
+            m._info = {"shield": float(fired), "cost": float(best_j[b])}
             if c.offset_gain > 0.0:
                 m._info["offset_air_K"] = float(m.offset[3])
             out.append(u)

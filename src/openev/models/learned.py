@@ -16,7 +16,7 @@ import numpy as np
 from ..physics.kernel import compiled_params
 from ..vocabulary import CONTROL_DT_S, N_U, N_X, TEMPS
 from .base import broadcast
-from .mlp import MLP, Scaler
+from .mlp import MLP, Inference, Scaler
 from .physical import Nominal, _advance_rows
 
 NT = len(TEMPS)  # the temperatures the residual corrects
@@ -35,10 +35,11 @@ class BlackBox:
 
     def __init__(self, net: MLP, z_scaler: Scaler, y_scaler: Scaler):
         self.net, self.z_scaler, self.y_scaler = net, z_scaler, y_scaler
+        self._forward = Inference(net, z_scaler)
 
     def predict(self, x, u, d) -> np.ndarray:
         x, u, d = broadcast(x, u, d)
-        dx = self.y_scaler.inverse(self.net.forward(self.z_scaler(features(x, u, d))))
+        dx = self.y_scaler.inverse(self._forward(features(x, u, d)))
         out = x + dx
         np.clip(out[:, 0], 0.0, 1.0, out=out[:, 0])
         return out
@@ -89,32 +90,11 @@ class SciML:
 
     def __init__(self, nominal: Nominal, net: MLP, z_scaler: Scaler, y_scaler: Scaler):
         self.nominal, self.net, self.z_scaler, self.y_scaler = nominal, net, z_scaler, y_scaler
-        # fold the input standardisation into the first layer and the skip path (speed)
-        w0 = net.weights[0] / z_scaler.std[:, None]
-        self._w0, self._b0 = w0, net.biases[0] - z_scaler.mean @ w0
-        if net.skip:
-            ws = net.skip_w / z_scaler.std[:, None]
-            self._ws, self._bs = ws, -z_scaler.mean @ ws
+        self._forward = Inference(net, z_scaler)  # the network on raw [x, u, d]
         sig = y_scaler.std
         self._k_air = CONTROL_DT_S / nominal.params.cabin.c_air_J_K
         self._k_surf = CONTROL_DT_S / nominal.params.battery.c_surf_J_K
         self._sig = sig
-
-    def _forward(self, z):
-        net = self.net
-        a0 = z @ self._w0 + self._b0
-        return self._forward_rest(a0, z @ self._ws + self._bs if net.skip else None)
-
-    def _forward_rest(self, a0, skip):
-        """The network after its first layer's pre-activation ``a0`` (``skip``: the skip path's output)."""
-        net = self.net
-        h = np.tanh(a0)
-        for w, b in zip(net.weights[1:-1], net.biases[1:-1]):
-            h = np.tanh(h @ w + b)
-        y = h @ net.weights[-1] + net.biases[-1]
-        if skip is not None:
-            y += skip
-        return y
 
     def _correct(self, out, y, q_cab, q_bat, bias=None):
         """Add the network's outputs ``y[B, NT + 2]`` to the prior's step ``out[B, 8]`` in place
@@ -126,8 +106,9 @@ class SciML:
     def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
         """:func:`rollout`, with the prior's state-independent terms computed once for the whole
         horizon.  Each step is :meth:`predict`'s: the compiled prior (:func:`_advance_rows`), the
-        network in numpy (whose vectorised ``tanh`` is several times faster than the scalar one
-        compiled code calls) and :meth:`_correct`; equal to stepping :meth:`predict` to round-off."""
+        network (:class:`~openev.models.mlp.Inference`: BLAS products and numpy's vectorised
+        ``tanh``, several times faster than the scalar one compiled code calls) and
+        :meth:`_correct`; equal to stepping :meth:`predict` to round-off."""
         nom, n = self.nominal, N_X
         u_t, d_t = np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1)  # [H, B, .]
         pre = nom._packed_inputs(u_t, d_t)  # [H, B, F]

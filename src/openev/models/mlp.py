@@ -141,6 +141,50 @@ class MLP:
         return cls.load(io.BytesIO(data))
 
 
+INFERENCE_DTYPE = np.float32  # what a trained network is evaluated in (:class:`Inference`)
+
+
+class Inference:
+    """A trained :class:`MLP` for evaluation only: ``y = net((z - mean) / std)`` for raw inputs ``z``.
+
+    The input standardisation is folded into the first layer and the skip path, and the two are
+    one matrix product (``[W0 | S]``).  The products and tanh run in ``dtype`` (single precision
+    by default: the hidden layers are compute-bound, and float32 halves the matrix products and
+    quarters tanh on this machine's SIMD units, see ``make bench``); the output is float64.  The
+    network was trained in float64; evaluated in float32 its outputs differ from
+    :meth:`MLP.forward` by a few 1e-7 relative (a unit test bounds it), far below the residual's
+    own training error.  ``dtype=np.float64`` gives :meth:`MLP.forward` to round-off.
+    """
+
+    def __init__(self, net: MLP, scaler: Scaler | None = None, dtype=INFERENCE_DTYPE):
+        mean = np.zeros(net.sizes[0]) if scaler is None else scaler.mean
+        std = np.ones(net.sizes[0]) if scaler is None else scaler.std
+        first = net.weights[0] / std[:, None]
+        bias = net.biases[0] - mean @ first
+        self.n_hidden = first.shape[1]
+        if net.skip:
+            s = net.skip_w / std[:, None]
+            first, bias = np.hstack([first, s]), np.concatenate([bias, -mean @ s])
+        self.skip = net.skip
+        self.dtype = np.dtype(dtype)
+        cast = lambda a: np.ascontiguousarray(a, dtype=self.dtype)  # noqa: E731
+        self.w0, self.b0 = cast(first), cast(bias)
+        self.ws = [cast(w) for w in net.weights[1:]]
+        self.bs = [cast(b) for b in net.biases[1:]]
+
+    def __call__(self, z: np.ndarray) -> np.ndarray:
+        """Outputs ``[B, n_out]`` (float64) of raw inputs ``z[B, n_in]``: tanh between layers, as :meth:`MLP.forward`."""
+        a = np.asarray(z, dtype=self.dtype) @ self.w0
+        a += self.b0
+        h = a[:, :self.n_hidden] if self.skip else a
+        for w, b in zip(self.ws, self.bs):
+            h = np.tanh(h) @ w
+            h += b
+        if self.skip:
+            h += a[:, self.n_hidden:]
+        return h.astype(np.float64)
+
+
 @dataclass
 class Adam:
     lr: float = 3e-3

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..params import ComfortParams
 from ..units import ZERO_C_K
-from . import kernel  # noqa: F401  (the compiled-code cache)
+from .kernel import asfloat, kernel
 
 PMV_SCALE = 3.0  # the seven-point thermal sensation scale ends at +-3
 
@@ -106,6 +106,7 @@ def pmv_clipped(pmv):
     return np.clip(pmv, -PMV_SCALE, PMV_SCALE)
 
 
+@kernel
 def cabin_comfort_inputs(t_trim_K, t_env_K, u_blow, p: ComfortParams):
     """Mean radiant temperature [K] and air speed [m/s] at the occupant from the cabin state.
 
@@ -113,8 +114,8 @@ def cabin_comfort_inputs(t_trim_K, t_env_K, u_blow, p: ComfortParams):
     panels) and the rest on the inner faces of the envelope (glazing, roof lining); the air
     speed rises linearly with the blower command.
     """
-    t_rad = p.trim_view_factor * np.asarray(t_trim_K, float) + (1.0 - p.trim_view_factor) * np.asarray(t_env_K, float)
-    v = p.air_speed_min_m_s + p.air_speed_blow_m_s * np.asarray(u_blow, float)
+    t_rad = p.trim_view_factor * asfloat(t_trim_K) + (1.0 - p.trim_view_factor) * asfloat(t_env_K)
+    v = p.air_speed_min_m_s + p.air_speed_blow_m_s * asfloat(u_blow)
     return t_rad, v
 
 

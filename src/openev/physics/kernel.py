@@ -147,10 +147,23 @@ def compiled_params(p) -> np.ndarray:
         return pv
     pv = np.zeros(1, dtype=_plant_dtype(type(p)))
     for f in dataclasses.fields(p):
-        sub = getattr(p, f.name)
-        derived = _derived(type(sub))
-        for n in _attributes(type(sub)):
-            pv[0][f.name][n] = float(derived[n](sub) if n in derived else getattr(sub, n))
+        pv[0][f.name] = compiled_record(getattr(p, f.name))[0]
     pv.flags.writeable = False
     object.__setattr__(p, "_compiled_record", pv)
     return pv
+
+
+def compiled_record(obj) -> np.ndarray:
+    """One frozen parameter dataclass (a member of ``PlantParams``, or e.g. the MPC's cost weights) as
+    a read-only numpy record of length 1 with its fields, properties and derived quantities as floats
+    (:func:`compiled_params` is one of these per member); kept on the instance."""
+    rec = obj.__dict__.get("_compiled_record")
+    if rec is not None:
+        return rec
+    rec = np.zeros(1, dtype=_record_dtype(type(obj)))
+    derived = _derived(type(obj))
+    for n in _attributes(type(obj)):
+        rec[0][n] = float(derived[n](obj) if n in derived else getattr(obj, n))
+    rec.flags.writeable = False
+    object.__setattr__(obj, "_compiled_record", rec)
+    return rec
