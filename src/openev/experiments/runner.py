@@ -123,9 +123,10 @@ def execute_batch(runs: list[Run], trajectory_dir: Path | None = None) -> list[d
 
 MAX_BATCH = 16  # MPC runs decided together (larger batches gain little and balance the workers worse)
 # ... and at most this many simulated member-seconds per batch, so that a batch (the grain at which
-# results reach the cache, and so what an interrupt can lose) takes a few minutes: 9 runs of the
-# 68-min trip D, 14 of the 46-min trips, 16 of the shorter ones
-MAX_BATCH_MEMBER_S = 40_000.0
+# results reach the cache, and so what an interrupt can lose) takes under a minute: a family's 15
+# evaluation trips decide together (16 of the 68-min trip D would be 65,000 s).  15 members cost
+# 20 % less per member than 8 (a main C batch: 1.95 against 2.43 s per run, notebook-free timing)
+MAX_BATCH_MEMBER_S = 70_000.0
 
 
 def batches(runs: list[Run], size: int = MAX_BATCH) -> list[list[Run]]:
