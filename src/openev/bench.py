@@ -3,8 +3,8 @@
 Prints a table and writes ``results/bench.csv`` (machine-specific figures, not compared
 by any gate).  Run with ``python -m openev.bench [--quick]``.
 
-Every timed figure has the minimum, median and maximum wall time of its repetitions and the
-median CPU time (process time: all threads), and its ratio to two reference kernels timed at
+Every timed figure has the minimum, median and maximum wall time of its repetitions and of their
+CPU time (process time: all threads), and its ratio to two reference kernels timed at
 the start and at the end of the same run (a numpy copy of 64 MiB, memory-bound; a 512 x 512
 float64 matrix product, compute-bound), so that a figure can be compared across runs of a
 machine whose speed varies: ``per_copy`` and ``per_dgemm`` are the figure's median in units
@@ -31,11 +31,12 @@ from .vocabulary import CONTROL_DT_S, N_U
 def _stats(wall, cpu) -> dict:
     wall, cpu = np.asarray(wall, dtype=float), np.asarray(cpu, dtype=float)
     return {"seconds_per_call": float(np.median(wall)), "wall_min_s": float(wall.min()),
-            "wall_max_s": float(wall.max()), "cpu_median_s": float(np.median(cpu)), "reps": int(len(wall))}
+            "wall_max_s": float(wall.max()), "cpu_median_s": float(np.median(cpu)), "cpu_min_s": float(cpu.min()),
+            "cpu_max_s": float(cpu.max()), "reps": int(len(wall))}
 
 
 def _time(fn, min_time_s: float = 0.5, min_reps: int = 5) -> dict:
-    """Wall (min / median / max) and median CPU seconds per call over calls lasting at least ``min_time_s``."""
+    """Wall and CPU (process) seconds per call, min / median / max, over calls lasting at least ``min_time_s``."""
     fn()  # warm-up (numba compilation, caches)
     wall, cpu = [], []
     t_end = time.perf_counter() + min_time_s
@@ -302,6 +303,7 @@ def main(argv=None) -> int:
     for r, a in zip(ref_before, ref_after):  # the references as rows: their spread over the run, start to end
         rows.append(r | {"wall_min_s": min(r["wall_min_s"], a["wall_min_s"]),
                          "wall_max_s": max(r["wall_max_s"], a["wall_max_s"]), "seconds_per_call": ref[r["benchmark"]],
+                         "cpu_min_s": min(r["cpu_min_s"], a["cpu_min_s"]), "cpu_max_s": max(r["cpu_max_s"], a["cpu_max_s"]),
                          "config": f"{r['config']} at the start, {a['config']} at the end"})
     df = pd.DataFrame(rows)
     df["per_copy"] = df.seconds_per_call / ref["reference: numpy copy 64 MiB"]
