@@ -46,8 +46,21 @@ def _as_batch(a, n: int, name: str) -> np.ndarray:
     return a
 
 
+# the admissible box of each array (finite bounds, so NaN and infinity fall outside it too): every
+# check of _explain passes inside it (its kelvin and sign checks are looser than these ranges)
+_X_LO, _X_HI = (np.array([STATE_RANGE[n][k] for n in STATES]) for k in (0, 1))
+_D_LO, _D_HI = (np.array([DISTURBANCE_RANGE[n][k] for n in DISTURBANCES]) for k in (0, 1))
+
+
+def _inside(a, lo, hi) -> bool:
+    return bool(np.logical_and(a >= lo, a <= hi).all())
+
+
 def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Check shapes and values; return 2-D float arrays.
+
+    Inside the admissible box (a few array operations: an episode calls this every control
+    step) the values pass; outside it, :func:`_explain` finds the first failing check and says which.
 
     Raises
     ------
@@ -59,6 +72,13 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     x, u, d = _as_batch(x, N_X, "x"), _as_batch(u, N_U, "u"), _as_batch(d, N_D, "d")
     if not (x.shape[0] == u.shape[0] == d.shape[0] or 1 in (x.shape[0], u.shape[0], d.shape[0])):
         raise ValueError(f"batch sizes differ: x {x.shape}, u {u.shape}, d {d.shape}")
+    if not (_inside(x, _X_LO, _X_HI) and _inside(u, 0.0, 1.0) and _inside(d, _D_LO, _D_HI)):
+        _explain(x, u, d)
+    return x, u, d
+
+
+def _explain(x, u, d) -> None:
+    """Raise the ValueError that names the first check ``x``, ``u``, ``d`` fail (see :func:`validate`)."""
     for arr, names, what in ((x, STATES, "state"), (u, INPUTS, "input"), (d, DISTURBANCES, "disturbance")):
         bad = ~np.isfinite(arr)
         if bad.any():
@@ -82,7 +102,7 @@ def validate(x, u, d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             if (col < lo).any() or (col > hi).any():
                 raise ValueError(f"{what} {name!r} outside its physical range [{lo:g}, {hi:g}]: "
                                  f"min {col.min():.6g}, max {col.max():.6g}")
-    return x, u, d
+    raise AssertionError("validate: outside the admissible box, yet no check failed (the box and the checks disagree)")
 
 
 # every flow of an instant, in the order :func:`instant` computes them

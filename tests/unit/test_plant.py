@@ -173,3 +173,40 @@ def test_observe_capacity_weighted():
     b = P.battery
     assert y[1] == pytest.approx((b.c_core_J_K * 305.0 + b.c_surf_J_K * 303.0) / (b.c_core_J_K + b.c_surf_J_K))
     assert (y[0], y[2], y[3]) == (X[0], X[3], X[5])
+
+
+def test_the_admissible_box_accepts_exactly_what_the_detailed_checks_accept():
+    """validate's fast path (one box per array) and its detailed checks (_explain) agree on inputs drawn
+    across and beyond every bound, one column off at a time, NaN and infinity included."""
+    from openev.plant import _D_HI, _D_LO, _X_HI, _X_LO, _explain
+
+    rng = np.random.default_rng(4)
+    x0 = (_X_LO + _X_HI) / 2
+    d0 = (_D_LO + _D_HI) / 2
+    u0 = np.full(5, 0.5)
+    cases = []
+    for base, lo, hi, which in ((x0, _X_LO, _X_HI, 0), (u0, np.zeros(5), np.ones(5), 1), (d0, _D_LO, _D_HI, 2)):
+        for j in range(len(base)):
+            span = hi[j] - lo[j]
+            for v in (lo[j], hi[j], lo[j] - 1e-9 * span, hi[j] + 1e-9 * span, np.nan, np.inf, -np.inf,
+                      *rng.uniform(lo[j] - 0.2 * span, hi[j] + 0.2 * span, 4), 100.0, 149.0, -1.0):
+                arrs = [x0.copy(), u0.copy(), d0.copy()]
+                arrs[which][j] = v
+                cases.append(arrs)
+    n_bad = 0
+    for x, u, d in cases:
+        try:
+            _explain(x[None], u[None], d[None])
+            detailed_ok = True  # pragma: no cover - _explain always raises
+        except AssertionError:
+            detailed_ok = True  # no check failed
+        except ValueError:
+            detailed_ok = False
+        try:
+            plant.validate(x, u, d)
+            fast_ok = True
+        except ValueError:
+            fast_ok = False
+        assert fast_ok == detailed_ok, (x, u, d)
+        n_bad += not fast_ok
+    assert 0 < n_bad < len(cases)  # both outcomes occur

@@ -88,8 +88,9 @@ def _run_batch(runs: list[Run]) -> list[tuple[dict, pd.DataFrame]]:
     sc = scenarios.get(runs[0].scenario)
     pp = [variant_params(r.variant) for r in runs]
     ctrls = [make_controller(r) for r in runs]
+    # the benchmark's preview for the controllers that plan on one (a rule-based controller reads none)
     fcs = [control.Forecaster(horizon=control.MPCConfig().horizon, persistence=r.variant == "mpc:persistence")
-           for r in runs]
+           if getattr(c, "forecast_horizon", None) is not None else None for r, c in zip(runs, ctrls)]
     # the fmu experiment closes the loop on the independent C plant (one FMU instance per run)
     plants = [fmu.FMUPlant(p) for p, _ in pp] if runs[0].experiment == FMU_EXPERIMENT else None
     try:
