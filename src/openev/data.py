@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from . import manifest, paths
+from .physics import elementary as em
 from .units import SIGMA_W_M2K4, ZERO_C_K
 
 # --------------------------------------------------------------------------- cycles
@@ -218,9 +219,9 @@ def horizontal_infrared_W_m2(t_dry_K, t_dew_K, opaque_sky_tenths):
               \qquad IR_h = \varepsilon_{sky}\sigma T_{db}^4
     """
     n = np.asarray(opaque_sky_tenths, dtype=float)
-    eps = (0.787 + 0.764 * np.log(np.asarray(t_dew_K, dtype=float) / 273.0)) * (1.0 + 0.0224 * n - 0.0035 * n ** 2
-                                                                              + 0.00028 * n ** 3)
-    return eps * SIGMA_W_M2K4 * np.asarray(t_dry_K, dtype=float) ** 4
+    eps = (0.787 + 0.764 * em.log(np.asarray(t_dew_K, dtype=float) / 273.0)) * (1.0 + n * (0.0224 + n * (-0.0035 + n * 0.00028)))
+    t = np.asarray(t_dry_K, dtype=float)
+    return eps * SIGMA_W_M2K4 * ((t * t) * (t * t))
 
 
 def _tmy3_as_epw(df: pd.DataFrame, meta: dict) -> tuple[pd.DataFrame, dict]:

@@ -46,9 +46,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import data
+from . import data, draws
 from .params import BodyParams, VehicleParams
-from .physics import body, exterior, psychro, roadload
+from .physics import body, exterior, psychro, roadload, solar
+from .physics import elementary as em
 from .units import c_to_k
 from .vocabulary import STATES
 
@@ -248,12 +249,12 @@ class Scenario:
         trace = self.speed_trace()
         n = len(trace)
         nz = self.noise
-        scale = 1.0 + nz.speed_rel * float(np.clip(rng.standard_normal(), -2.5, 2.5))
+        scale = 1.0 + nz.speed_rel * float(np.clip(draws.normal(rng), -2.5, 2.5))
         v = trace["speed_m_s"].to_numpy() * (self.speed_scale * scale)
         p_trac = roadload.trace_traction_power(v, trace["grade"].to_numpy(), vehicle)
         ext = exterior_base(self.weather, n, self.heading_deg, body_params or BodyParams())
         t_amb, i_sol = ext["t_amb_K"], ext["i_sol_W_m2"]
-        offset = nz.t_amb_offset_K * rng.standard_normal()
+        offset = nz.t_amb_offset_K * draws.normal(rng)
         t_amb = t_amb + offset + nz.t_amb_ou_K * _ou(rng, n, nz.tau_s)
         clouds = 1.0 + nz.solar_rel * _ou(rng, n, nz.tau_s / 2)
         i_sol = np.maximum(i_sol * clouds, 0.0)
@@ -266,7 +267,7 @@ class Scenario:
                              "t_amb_K": t_amb, "i_sol_W_m2": i_sol, "n_occ": np.full(n, float(self.n_occ)),
                              "t_sky_K": t_sky, "q_glaz_W": np.maximum(ext["q_glaz_W"] * clouds, 0.0),
                              "q_body_W": np.maximum(ext["q_body_W"] * clouds, 0.0),
-                             "v_air_m_s": np.hypot(v_seg, ext["wind_m_s"]), "w_amb": w_amb, "p_amb_Pa": p_amb})
+                             "v_air_m_s": em.hypot(v_seg, ext["wind_m_s"]), "w_amb": w_amb, "p_amb_Pa": p_amb})
 
     def initial_state(self, seed: int) -> np.ndarray:
         """Initial plant state ``x0`` (core = surface: a pack at rest is isothermal; the soaked cabin's
@@ -275,7 +276,7 @@ class Scenario:
             return self.trip(seed).initial_state(seed)
         rng = self.rng(seed, "initial")
         nz = self.noise
-        dc, db = nz.x0_cabin_K * rng.standard_normal(), nz.x0_batt_K * rng.standard_normal()
+        dc, db = nz.x0_cabin_K * draws.normal(rng), nz.x0_batt_K * draws.normal(rng)
         t_env0 = self.t_trim0_K if self.t_env0_K is None else self.t_env0_K
         x0 = np.array([self.soc0, self.t_batt0_K + db, self.t_batt0_K + db, self.t_air0_K + dc,
                        self.t_trim0_K + dc, self.co2_0_ppm, t_env0 + dc, 0.0])
@@ -304,8 +305,6 @@ def exterior_base(weather, n: int, heading_deg, body_params: BodyParams) -> dict
         return {"t_amb_K": np.full(n, weather.t_amb_K), "i_sol_W_m2": np.full(n, weather.i_sol_W_m2),
                 "t_sky_K": np.full(n, weather.t_amb_K), "wind_m_s": np.zeros(n), "q_glaz_W": q_glaz,
                 "q_body_W": q_body}
-    import pvlib
-
     w = data.weather_window(weather.site, weather.month, weather.day, weather.start_hour, float(n - 1))
     site = data.epw_site(weather.site)
     coarse = np.arange(0.0, n - 1 + SOLAR_DT_S, SOLAR_DT_S)
@@ -315,8 +314,8 @@ def exterior_base(weather, n: int, heading_deg, body_params: BodyParams) -> dict
     pick = lambda col: np.interp(coarse, w["time_s"].to_numpy(), w[col].to_numpy())  # noqa: E731
     q_glaz, q_body = body.solar_gains_W(sun["zenith"], sun["azimuth"], pick("dni_W_m2"), pick("i_sol_W_m2"),
                                         pick("dhi_W_m2"), body_params, body_params.tau_glazing, headings,
-                                        dni_extra_W_m2=pvlib.irradiance.get_extra_radiation(times).to_numpy(),
-                                        airmass=pvlib.atmosphere.get_relative_airmass(sun["zenith"]))
+                                        dni_extra_W_m2=solar.extraterrestrial_W_m2(solar.day_of_year(times)),
+                                        airmass=solar.relative_airmass(sun["zenith"]))
     return {"t_amb_K": w["t_amb_K"].to_numpy(), "i_sol_W_m2": w["i_sol_W_m2"].to_numpy(),
             "t_sky_K": exterior.sky_temperature_K(w["ir_horiz_W_m2"].to_numpy()), "wind_m_s": w["wind_m_s"].to_numpy(),
             "q_glaz_W": np.interp(t, coarse, q_glaz), "q_body_W": np.interp(t, coarse, q_body)}
@@ -344,12 +343,10 @@ def _start_ambient_K(weather) -> float:
 
 def _ou(rng: np.random.Generator, n: int, tau_s: float) -> np.ndarray:
     """Unit-variance Ornstein–Uhlenbeck path at 1 s steps, started from its stationary law."""
-    a = np.exp(-1.0 / tau_s)
-    e = rng.standard_normal(n) * np.sqrt(1.0 - a * a)
-    e[0] = rng.standard_normal()
-    from scipy.signal import lfilter
-
-    return lfilter([1.0], [1.0, -a], e)
+    a = float(em.exp(-1.0 / tau_s))
+    e = draws.normal(rng, n) * np.sqrt(1.0 - a * a)
+    e[0] = draws.normal(rng)
+    return draws.ar1(e, a)
 
 
 class ScenarioFileError(ValueError):

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import draws
 from ..params import PlantParams
 from ..physics import battery
 from ..vocabulary import N_X, Observation
@@ -116,7 +117,7 @@ class StateEstimated:
 
     def measure(self, obs: Observation) -> np.ndarray:
         h = measurement_matrix(obs.params)
-        return h @ obs.x + self.noise.std() * self.rng.standard_normal(5)
+        return h @ obs.x + self.noise.std() * draws.normal(self.rng, 5)
 
     def act(self, obs: Observation, forecast=None) -> np.ndarray:
         y = self.measure(obs)

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import draws
 from ..units import S_PER_H
 from ..vocabulary import CONTROL_DT_S, DISTURBANCES, N_D
 
@@ -36,9 +37,9 @@ class Forecaster:
         pad = np.concatenate([d[:-1], np.repeat(d[-1:], n * k - (len(d) - 1), axis=0)])
         self.blocks = pad[:n * k].reshape(n, k, N_D).mean(axis=1)
         rng = scenario.rng(seed, "forecast")
-        self.err_p = self.p_rel * rng.standard_normal(n + self.horizon)
-        self.err_t = self.t_amb_K * rng.standard_normal()
-        self.err_s = self.sun_rel * rng.standard_normal()
+        self.err_p = self.p_rel * draws.normal(rng, n + self.horizon)
+        self.err_t = self.t_amb_K * draws.normal(rng)
+        self.err_s = self.sun_rel * draws.normal(rng)
 
     def forecast(self, k0: int) -> np.ndarray:
         """Disturbances ``[horizon, 8]`` of the control steps starting at second ``k0`` (the sky follows the

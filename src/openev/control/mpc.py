@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import draws
 from ..models import rollout
 from ..params import PlantParams
 from ..physics import heatpump
@@ -187,7 +188,7 @@ class CEMMPC:
         c = mpcs[0].cfg
         h = c.horizon
         n_blocks = -(-h // c.block)
-        noise = np.stack([m.rng.standard_normal((c.samples, n_blocks, N_U)) for m in mpcs])
+        noise = np.stack([draws.normal(m.rng, (c.samples, n_blocks, N_U)) for m in mpcs])
         noise = np.repeat(noise, c.block, axis=2)[:, :, :h]
         plans = np.clip(mean[:, None] + sigma[:, None] * noise, lo, 1.0)
         plans[:, 0] = np.clip(mean, lo, 1.0)

@@ -29,8 +29,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import data, plant
+from .. import data, draws, plant
 from ..params import PlantParams
+from ..physics import elementary as em
 from ..physics import heatpump, psychro, roadload
 from ..units import c_to_k
 from ..vocabulary import CONTROL_DT_S, N_D, N_U, N_X, OBSERVED, TEMPS
@@ -123,12 +124,12 @@ def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParam
     t_amb = c_to_k(rng.uniform(*cfg["t_amb_C"], n))
     d[:, :, 1] = t_amb[:, None] + rng.uniform(-1.0, 1.0, n)[:, None] * np.linspace(0.0, 1.0, k)[None]
     sun = rng.uniform(*cfg["sun"], n)
-    d[:, :, 2] = np.maximum(sun[:, None] * (1.0 + 0.1 * np.sin(np.linspace(0, rng.uniform(1, 6), k))[None]), 0.0)
+    d[:, :, 2] = np.maximum(sun[:, None] * (1.0 + 0.1 * em.sin(np.linspace(0, rng.uniform(1, 6), k))[None]), 0.0)
     d[:, :, 3] = rng.integers(1, 5, n)[:, None].astype(float)
     d[:, :, 4] = d[:, :, 1] - rng.uniform(*SKY_DEPRESSION_K, n)[:, None]
     d[:, :, 5] = rng.uniform(*GLAZ_PER_GHI_M2, n)[:, None] * d[:, :, 2]
     d[:, :, 6] = rng.uniform(*BODY_PER_GHI_M2, n)[:, None] * d[:, :, 2]
-    d[:, :, 7] = np.hypot(speed, rng.uniform(*WIND_M_S, n)[:, None])
+    d[:, :, 7] = em.hypot(speed, rng.uniform(*WIND_M_S, n)[:, None])
     d[:, :, 9] = rng.uniform(*PRESSURE_PA, n)[:, None]
     rh = rng.uniform(*RH_PCT, n)[:, None]  # the outside air's humidity at the trip's mean ambient
     d[:, :, 8] = psychro.humidity_ratio(rh / 100.0 * psychro.saturation_pressure_Pa(t_amb[:, None]), d[:, :, 9])
@@ -166,7 +167,7 @@ def generate(dist: str, n_traj: int, n_steps: int, seed: int, params: PlantParam
                                 0.3 + 0.1 * np.abs(err), 0.2 + 0.2 * np.maximum(berr, 0.0),
                                 0.1 + (xs[:, 5] - 800.0) / 1500.0,
                                 np.maximum(berr, 0.0) / (np.maximum(berr, 0.0) + np.maximum(err, 0.0) + 1.0)])
-        u_cl = u_cl + 0.1 * rng.standard_normal(u_cl.shape)
+        u_cl = u_cl + 0.1 * draws.normal(rng, u_cl.shape)
         u[:, s] = np.clip(np.where(closed[:, None], u_cl, u_ol), 0.0, 1.0)
         x[:, s + 1] = oracle.predict(xs, u[:, s], d[:, s])
     return Dataset(x, u, d, closed)

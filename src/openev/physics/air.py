@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import AirQualityParams, CabinParams
+from . import elementary as em
 from .kernel import asfloat, kernel
 
 PPM = 1e6  # ppm per unit volume fraction
@@ -72,7 +73,7 @@ def co2_after_euler_steps(co2_ppm, m_fresh_kg_s, n_occ, n_steps: int, dt_s: floa
     q = m_fresh_kg_s / cab.rho_air_kg_m3  # m^3/s
     a = 1.0 - dt_s * q / cab.volume_m3
     e_inf = co2_generation_ppm_m3_s(n_occ, p) / q  # steady excess over ambient, ppm
-    return p.co2_amb_ppm + e_inf + a ** n_steps * (co2_ppm - p.co2_amb_ppm - e_inf)
+    return p.co2_amb_ppm + e_inf + em.ipow(a, n_steps) * (co2_ppm - p.co2_amb_ppm - e_inf)
 
 
 @kernel
@@ -101,4 +102,4 @@ def infection_probability(f_dt_integral_s, n_occ, p: AirQualityParams):
     rudnick2003).  A relative ranking of ventilation strategies, not an absolute risk.
     """
     n = np.maximum(asfloat(n_occ), 1.0)
-    return 1.0 - np.exp(-p.n_infectors * p.quanta_per_s * asfloat(f_dt_integral_s) / n)
+    return 1.0 - em.exp(-p.n_infectors * p.quanta_per_s * asfloat(f_dt_integral_s) / n)

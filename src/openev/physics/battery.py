@@ -39,6 +39,7 @@ import numpy as np
 
 from ..params import BatteryParams
 from ..units import R_GAS_J_MOL_K, S_PER_H
+from . import elementary as em
 from .kernel import asfloat, clip, kernel
 
 PackState = namedtuple("PackState", ["v_oc_V", "r0_ohm", "p_load_W", "i_A", "q_gen_W"])
@@ -77,7 +78,7 @@ def r0(t_K, p: BatteryParams):
     -----
     .. math:: R_0(T) = R_{0,ref}\exp\left[\frac{E_R}{R}\left(\frac1T - \frac1{T_{ref}}\right)\right]
     """
-    return p.r0_ref_ohm * np.exp(p.r0_ea_J_mol / R_GAS_J_MOL_K * (1.0 / asfloat(t_K) - 1.0 / p.t_ref_K))
+    return p.r0_ref_ohm * em.exp(p.r0_ea_J_mol / R_GAS_J_MOL_K * (1.0 / asfloat(t_K) - 1.0 / p.t_ref_K))
 
 
 @kernel
@@ -308,6 +309,6 @@ def aging_severity(t_K, c_rate, p: BatteryParams):
     t = asfloat(t_K)
     c = asfloat(c_rate)
     x = 1.0 / p.t_ref_K - 1.0 / t
-    sei = np.exp(p.aging_ea_J_mol / R_GAS_J_MOL_K * x) * (1.0 + p.aging_c_rate_coeff * np.abs(c))
-    plating = p.plating_coeff * np.maximum(-c, 0.0) * np.exp(p.plating_ea_J_mol / R_GAS_J_MOL_K * x)
+    sei = em.exp(p.aging_ea_J_mol / R_GAS_J_MOL_K * x) * (1.0 + p.aging_c_rate_coeff * np.abs(c))
+    plating = p.plating_coeff * np.maximum(-c, 0.0) * em.exp(p.plating_ea_J_mol / R_GAS_J_MOL_K * x)
     return sei + plating

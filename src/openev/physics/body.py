@@ -23,6 +23,7 @@ from numba.core import types
 from numba.extending import overload
 
 from ..params import BodyParams
+from . import elementary as em
 from . import exterior
 
 SOUTH_DEG = 180.0  # the heading of the geometry as built (the car faces -y = south)
@@ -45,24 +46,30 @@ def _quad(*pts) -> list[tuple[float, float, float]]:
     return [tuple(float(c) for c in p) for p in pts]
 
 
+def _norm(v) -> float:
+    """Euclidean length of a 3-vector, summed in a fixed order (``numpy.linalg.norm`` calls BLAS, whose
+    kernel, and so the last bit, depends on the CPU)."""
+    return float(np.sqrt((v[0] * v[0] + v[1] * v[1]) + v[2] * v[2]))
+
+
 def normal(verts) -> np.ndarray:
     """Unit outward normal of a counter-clockwise polygon (Newell's method)."""
     v = np.array(verts, dtype=float)
     n = np.zeros(3)
     for a, b in zip(v, np.roll(v, -1, axis=0)):
         n += [(a[1] - b[1]) * (a[2] + b[2]), (a[2] - b[2]) * (a[0] + b[0]), (a[0] - b[0]) * (a[1] + b[1])]
-    return n / np.linalg.norm(n)
+    return n / _norm(n)
 
 
 def polygon_area_m2(verts) -> float:
     """Area of a planar polygon [m2]."""
     v = np.array(verts, dtype=float)
-    return float(0.5 * np.linalg.norm(sum(np.cross(v[i], v[(i + 1) % len(v)]) for i in range(len(v)))))
+    return float(0.5 * _norm(sum(np.cross(v[i], v[(i + 1) % len(v)]) for i in range(len(v)))))
 
 
 def rake_run_m(p: BodyParams) -> float:
     """Horizontal run of the windshield from the belt line to the roof [m]."""
-    return (p.height_m - p.belt_m) * float(np.tan(np.radians(p.rake_deg)))
+    return (p.height_m - p.belt_m) * float(em.tan(em.radians(p.rake_deg)))
 
 
 def vertices(p: BodyParams) -> dict:
@@ -112,8 +119,8 @@ def surfaces(p: BodyParams) -> tuple[Surface, ...]:
         area = polygon_area_m2(verts)
         if kind == "Window":
             win_area[parent] = win_area.get(parent, 0.0) + area
-        tilt = float(np.degrees(np.arccos(np.clip(n[2], -1.0, 1.0))))
-        az = float(np.degrees(np.arctan2(n[0], n[1])) % 360.0)
+        tilt = float(em.degrees(em.arccos(np.clip(n[2], -1.0, 1.0))))
+        az = float(em.degrees(em.arctan2(n[0], n[1])) % 360.0)
         raw.append(Surface(name, "Window" if kind == "Window" else "opaque", area, tilt, az, kind != "Floor"))
     return tuple(Surface(s.name, s.kind, s.area_m2 - win_area.get(s.name, 0.0), s.tilt_deg, s.azimuth_deg, s.sunlit)
                  for s in raw)

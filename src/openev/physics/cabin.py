@@ -99,8 +99,9 @@ def exterior_heat_W(t_K, t_amb_K, t_sky_K, v_air_m_s, a_ext_m2, a_sky_m2, a_gnd_
     (eplus_eng's default for a surface's ground view).
     """
     h = exterior.convection_W_m2K(t_K, t_amb_K, v_air_m_s, bp.h_natural_W_m2K43, h_forced)
-    t4 = t_K ** 4
-    lw = bp.emissivity * exterior.SIGMA_W_M2K4 * (a_sky_m2 * (t_sky_K ** 4 - t4) + a_gnd_m2 * (t_amb_K ** 4 - t4))
+    t4 = exterior._fourth(t_K)
+    lw = bp.emissivity * exterior.SIGMA_W_M2K4 * (a_sky_m2 * (exterior._fourth(t_sky_K) - t4)
+                                                  + a_gnd_m2 * (exterior._fourth(t_amb_K) - t4))
     return a_ext_m2 * h * (t_amb_K - t_K) + lw
 
 

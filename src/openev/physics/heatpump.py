@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import HeatPumpParams
+from . import elementary as em
 from .kernel import asfloat, kernel, where
 
 
@@ -67,7 +68,7 @@ def cop_heating(t_amb_K, p: HeatPumpParams):
     .. math:: \mathrm{COP}_h = 1 + \frac{\mathrm{COP}_{h,ref} - 1}{1 + \exp[-(T_{amb} - T_{1/2})/w]}
     """
     z = (asfloat(t_amb_K) - p.cop_heat_t_half_K) / p.cop_heat_width_K
-    return 1.0 + (p.cop_heat_ref - 1.0) / (1.0 + np.exp(-z))
+    return 1.0 + (p.cop_heat_ref - 1.0) / (1.0 + em.exp(-z))
 
 
 @kernel
@@ -103,7 +104,7 @@ def electrical_power_W(u_comp, u_blow, u_pump, cooling, p: HeatPumpParams):
         power is their sum, in that order.
     """
     p_comp = u_comp * where(cooling, p.p_comp_max_W, p.p_heat_max_W)
-    return p_comp, p.p_blow_max_W * u_blow ** 3, p.p_pump_max_W * u_pump ** 3
+    return p_comp, p.p_blow_max_W * (u_blow * u_blow * u_blow), p.p_pump_max_W * (u_pump * u_pump * u_pump)
 
 
 @kernel
@@ -179,7 +180,7 @@ def saturate(q_request_W, q_max_W):
     """
     q_max = np.maximum(q_max_W, 0.0)
     safe = where(q_max > 0.0, q_max, 1.0)
-    return where(q_max > 0.0, safe * np.tanh(np.maximum(q_request_W, 0.0) / safe), 0.0)
+    return where(q_max > 0.0, safe * em.tanh(np.maximum(q_request_W, 0.0) / safe), 0.0)
 
 
 @kernel

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numba
 
+from . import elementary as em
 from . import psychro
 from .kernel import asfloat, kernel, where
 
@@ -125,7 +126,7 @@ def humidity_after_euler_steps(w, w_amb, m_out_kg_s, source_kg_s, n_steps: int, 
     safe = where(flow, m_out, 1.0)
     w_inf = w_amb + src / safe
     a = 1.0 - dt_s * safe / m_air_kg
-    return where(flow, w_inf + a ** n_steps * (w - w_inf), w + n_steps * dt_s * src / m_air_kg)
+    return where(flow, w_inf + em.ipow(a, n_steps) * (w - w_inf), w + n_steps * dt_s * src / m_air_kg)
 
 
 @kernel

@@ -29,6 +29,7 @@ import numpy as np
 
 from ..params import VehicleParams
 from ..units import J_PER_KWH
+from . import elementary as em
 
 #: Motor + inverter efficiency against the shaft power's fraction of the peak motor power:
 #: FASTSim's large-motor baseline curve (fastsim2015; fractions 0, 0.02, ..., 1) raised by
@@ -88,9 +89,9 @@ def resistive_power_W(v_mean_m_s, grade, p: VehicleParams):
     Rolling resistance acts only while moving.
     """
     v = np.asarray(v_mean_m_s, dtype=float)
-    theta = np.arctan(np.asarray(grade, dtype=float))
-    f_roll = np.where(v > 0.0, p.mass_kg * p.g_m_s2 * p.c_rr * np.cos(theta), 0.0)
-    f = f_roll + p.mass_kg * p.g_m_s2 * np.sin(theta) + 0.5 * p.rho_air_kg_m3 * p.c_drag * p.frontal_area_m2 * v * v
+    theta = em.arctan(np.asarray(grade, dtype=float))
+    f_roll = np.where(v > 0.0, p.mass_kg * p.g_m_s2 * p.c_rr * em.cos(theta), 0.0)
+    f = f_roll + p.mass_kg * p.g_m_s2 * em.sin(theta) + 0.5 * p.rho_air_kg_m3 * p.c_drag * p.frontal_area_m2 * v * v
     return f * v
 
 

@@ -209,19 +209,18 @@ def drivers(d: pd.DataFrame, bp: BodyParams = BODY) -> dict[str, np.ndarray]:
     ``q_glaz_W`` what the glazing transmits per unit normal transmittance, ``q_body_W`` the
     irradiance times area on the sunlit opaque surfaces; ``ghi_W_m2`` the horizontal irradiance.
     """
-    import pvlib
-
-    from ..physics import exterior
+    from ..physics import elementary as em
+    from ..physics import exterior, solar
 
     stamp = pd.Timestamp(2001, 1, 1, tz=SITE["tz"])
     times = pd.DatetimeIndex([stamp.replace(month=int(m), day=int(dd)) + pd.Timedelta(minutes=float(mi) - 0.5)
                               for m, dd, mi in zip(d.month, d.day, d.minute)])
     sun = exterior.solar_position(times, SITE["latitude_deg"], SITE["longitude_deg"], SITE["altitude_m"])
     dni, dhi = d.dni_W_m2.to_numpy(), d.dhi_W_m2.to_numpy()
-    cosz = np.cos(np.radians(sun["zenith"]))
+    cosz = em.cos(em.radians(sun["zenith"]))
     ghi_ = np.where(sun["zenith"] < 90.0, dni * np.clip(cosz, 0.0, None), 0.0) + dhi
-    dni_extra = pvlib.irradiance.get_extra_radiation(times).to_numpy()
-    airmass = pvlib.atmosphere.get_relative_airmass(sun["zenith"])
+    dni_extra = solar.extraterrestrial_W_m2(solar.day_of_year(times))
+    airmass = solar.relative_airmass(sun["zenith"])
     q_glaz, q_body = body.solar_gains_W(sun["zenith"], sun["azimuth"], dni, ghi_, dhi, bp, 1.0,
                                         dni_extra_W_m2=dni_extra, airmass=airmass)
     return {"t_amb_K": d.t_amb_C.to_numpy() + 273.15, "t_sky_K": exterior.sky_temperature_K(d.ir_horiz_W_m2.to_numpy()),
