@@ -65,7 +65,7 @@ lint: $(STAMP)  ## ruff check (configuration in pyproject.toml)
 # ---------------------------------------------------------------- the FMU plant (build product)
 FMU := build/fmu/openev_plant.fmu
 $(FMU): fmu/src/model.c $(wildcard fmu/include/*.h) $(wildcard src/openev/fmu/*.py) src/openev/params.py \
-        src/openev/units.py src/openev/vocabulary.py src/openev/validation/cabin_reference.py | $(STAMP)
+        src/openev/units.py src/openev/vocabulary.py src/openev/elementary.py src/openev/validation/cabin_reference.py | $(STAMP)
 	$(PY) -m openev.fmu build
 
 fmu: $(FMU)  ## build the FMI 2.0 co-simulation FMU from fmu/src with gcc (same bytes every build) and validate it

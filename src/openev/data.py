@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import elementary as em
 from . import manifest, paths
-from .physics import elementary as em
 from .units import SIGMA_W_M2K4, ZERO_C_K
 
 # --------------------------------------------------------------------------- cycles

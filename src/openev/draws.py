@@ -6,7 +6,7 @@ seed).  Its integer and uniform draws are exact (bit arithmetic and one multipli
 differs between CPUs and libm builds (measured: ``GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA``
 changes ``numpy.log1p`` on some of 2e6 arguments).  :func:`normal` therefore draws standard
 normals by the Box-Muller transform of the Generator's uniform doubles, evaluated with
-:mod:`openev.physics.elementary`: the same stream gives the same bits everywhere.
+:mod:`openev.elementary`: the same stream gives the same bits everywhere.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .physics import elementary as em
+from . import elementary as em
 
 
 def normal(rng: np.random.Generator, size=None):

@@ -47,9 +47,9 @@ import numpy as np
 import pandas as pd
 
 from . import data, draws
+from . import elementary as em
 from .params import BodyParams, VehicleParams
 from .physics import body, exterior, psychro, roadload, solar
-from .physics import elementary as em
 from .units import c_to_k
 from .vocabulary import STATES
 

@@ -2,8 +2,8 @@
 
 The layers, bottom to top (see the README's layout)::
 
-    vocabulary, units, paths -> params, manifest -> data, report, notebook -> physics
-    -> plant, scenarios, metrics -> models, validation -> control, fmu -> episode
+    vocabulary, units, paths -> jit, params, manifest -> linalg, elementary -> draws -> data, report, notebook
+    -> physics -> plant, scenarios, metrics -> models, validation -> control, fmu -> episode
     -> env, experiments -> evaluate, bench, derived, mechanism -> cli
 
 Function-level (lazy) imports count too.
@@ -16,7 +16,9 @@ import openev
 
 LAYERS = {
     "vocabulary": 0, "units": 0, "paths": 0,
-    "params": 1, "manifest": 1,
+    "jit": 1, "params": 1, "manifest": 1,
+    "linalg": 1.5, "elementary": 1.5,
+    "draws": 1.7,
     "data": 2, "report": 2, "notebook": 2,
     "physics": 3,
     "plant": 4, "scenarios": 4, "metrics": 4,
@@ -79,6 +81,7 @@ def _sources_containing(pattern: str) -> set[str]:
 def test_each_closure_is_written_once():
     # the heating/cooling mode test, the blower and pump affinity laws and the kWh conversion
     assert _sources_containing(r">=\s*\w*\.?t_mode_switch_K") == {"physics/heatpump.py"}
-    assert _sources_containing(r"p_blow_max_W \* u_blow \*\* 3|p_pump_max_W \* u_pump \*\* 3") == {"physics/heatpump.py"}
+    assert _sources_containing(r"p_blow_max_W \* \(?u_blow( \*\* 3| \* u_blow \* u_blow)|"
+                               r"p_pump_max_W \* \(?u_pump( \*\* 3| \* u_pump \* u_pump)") == {"physics/heatpump.py"}
     assert _sources_containing(r"3\.6e6") == {"units.py"}
     assert _sources_containing(r"8\.314") == {"units.py"}

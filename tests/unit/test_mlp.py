@@ -76,8 +76,8 @@ def test_structured_sciml_loss_gradients_match_finite_differences():
 
 def test_inference_folds_the_scaler_and_stays_within_single_precision_of_forward():
     """:class:`Inference` (the scaler folded into the first layer, the skip path fused with it, float32)
-    against :meth:`MLP.forward` on standardised inputs: float64 to round-off, float32 to a few 1e-7
-    of the outputs' scale; one-layer nets (no hidden layer, no tanh) too."""
+    against :meth:`MLP.forward` on standardised inputs: within a few 1e-7 of the outputs' scale; one-layer
+    nets (no hidden layer, no tanh) too; a row's output is the same bits alone and in any batch."""
     from openev.models.mlp import Inference
 
     rng = np.random.default_rng(5)
@@ -88,8 +88,9 @@ def test_inference_folds_the_scaler_and_stays_within_single_precision_of_forward
         raw = rng.normal(50.0, 20.0, (300, sizes[0]))  # raw inputs far from unit scale
         sc = Scaler(raw.mean(axis=0), raw.std(axis=0))
         ref = net.forward(sc(raw))
-        np.testing.assert_allclose(Inference(net, sc, dtype=np.float64)(raw), ref, rtol=1e-12, atol=1e-12)
         y32 = Inference(net, sc)(raw)
         assert y32.dtype == np.float64
         err = np.abs(y32 - ref).max() / np.abs(ref).max()
         assert 0.0 < err < 2e-6  # single precision: not bit-equal, and close
+        alone = np.vstack([Inference(net, sc)(raw[i:i + 1]) for i in range(0, 300, 37)])
+        assert np.array_equal(alone, y32[::37])

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import draws
+from .. import draws, linalg
 from ..params import PlantParams
 from ..physics import battery
 from ..vocabulary import N_X, Observation
@@ -88,12 +88,14 @@ class ExtendedKalman:
         """Predict over the control step just held (commands ``u``, disturbances ``d``), then correct
         with the new measurement ``y[5]``; returns the estimate."""
         f = self.jacobian(u, d)
+        mm = linalg.matmul  # fixed-order products: the same bits on every CPU
         self.x = self.model.predict(self.x[None], u[None], d[None])[0]
-        self.p = f @ self.p @ f.T + self.q
-        s = self.h @ self.p @ self.h.T + self.r
-        k = np.linalg.solve(s, self.h @ self.p).T
-        self.x = self.x + k @ (y - self.h @ self.x)
-        self.p = (np.eye(N_X) - k @ self.h) @ self.p
+        self.p = mm(mm(f, self.p), f.T) + self.q
+        hp = mm(self.h, self.p)
+        s = mm(hp, self.h.T) + self.r
+        k = linalg.solve(s, hp).T
+        self.x = self.x + mm(k, y - mm(self.h, self.x))
+        self.p = mm(np.eye(N_X) - mm(k, self.h), self.p)
         self.x[0] = min(max(self.x[0], 0.0), 1.0)
         return self.x.copy()
 
@@ -117,7 +119,7 @@ class StateEstimated:
 
     def measure(self, obs: Observation) -> np.ndarray:
         h = measurement_matrix(obs.params)
-        return h @ obs.x + self.noise.std() * draws.normal(self.rng, 5)
+        return linalg.matmul(h, obs.x) + self.noise.std() * draws.normal(self.rng, 5)
 
     def act(self, obs: Observation, forecast=None) -> np.ndarray:
         y = self.measure(obs)

@@ -230,8 +230,32 @@ def header(vars_: list[Var]) -> str:
     lines += [f"    {('parameter', 'input', 'output').index(v.causality)},  /* {v.name} */" for v in vars_]
     lines += ["};", "static const char *const VAR_NAME[N_VARS] = {"]
     lines += [f'    "{v.name}",' for v in vars_]
-    lines += ["};", "#endif", ""]
+    lines += ["};"]
+    lines += elementary_tables()
+    lines += ["#endif", ""]
     return "\n".join(lines)
+
+
+def elementary_tables() -> list[str]:
+    """The tables and constants of :mod:`openev.elementary` as C (hexadecimal floats, exact), for
+    the FMU's own deterministic ``det_exp``/``det_log``/``det_tanh``/``det_cbrt``."""
+    from .. import elementary as em
+
+    hx = float.hex
+    out = ["/* openev.elementary: the same bits on every machine (model.c's det_* functions) */"]
+    for name in ("LN2_HI", "LN2_LO", "LN2_N_HI", "LN2_N_LO", "INV_LN2_N", "SQRT2", "EXP_MAX", "EXP_MIN"):
+        out.append(f"#define EM_{name} {hx(float(getattr(em, name)))}")
+    out.append(f"#define EM_EXP_N {em.EXP_N}")
+    out.append(f"#define EM_LOG_N {em.LOG_N}")
+    out.append(f"#define EM_SQRT2_MANTISSA {em.SQRT2_MANTISSA}LL")
+    for name in ("EXP_T_HI", "EXP_T_LO", "LOG_F_HI", "LOG_F_LO", "LOG_INV_F", "_ICBRT_2"):
+        arr = getattr(em, name)
+        out.append(f"static const double EM{'' if name.startswith('_') else '_'}{name}[{len(arr)}] = {{")
+        out += [f"    {hx(float(v))}," for v in arr]
+        out.append("};")
+    out.append("static const double EM_ICBRT_G[3] = {" + ", ".join(hx(float(v)) for v in em._ICBRT_G) + "};")
+    out.append("static const double EM_INV_FACT[7] = {" + ", ".join(hx(float(v)) for v in em._INV_FACT[:7]) + "};")
+    return out
 
 
 def model_description(vars_: list[Var]) -> str:
@@ -264,8 +288,10 @@ def model_description(vars_: list[Var]) -> str:
 
 
 # --------------------------------------------------------------------------- build
+# -ffp-contract=off: no fused multiply-adds (a CPU with FMA would round differently); -fno-fast-math
+# is gcc's default and stays it; the transcendental functions are model.c's own (det_*), not libm's
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", "-fno-ident",
-          "-ffile-prefix-map=/=/")
+          "-ffp-contract=off", "-ffile-prefix-map=/=/")
 _EPOCH = (1980, 1, 1, 0, 0, 0)
 
 

@@ -14,10 +14,10 @@ import numba
 import numpy as np
 
 from ..physics.kernel import compiled_params
-from ..vocabulary import CONTROL_DT_S, N_U, N_X, TEMPS
+from ..vocabulary import CONTROL_DT_S, N_X, TEMPS
 from .base import broadcast
-from .mlp import MLP, Inference, Scaler
-from .physical import Nominal, _advance_rows
+from .mlp import MLP, Inference, Scaler, forward_row
+from .physical import Nominal, _advance_row
 
 NT = len(TEMPS)  # the temperatures the residual corrects
 I_SURF, I_AIR = TEMPS.index(2), TEMPS.index(3)  # where the pack surface and the cabin air sit among them
@@ -37,12 +37,21 @@ class BlackBox:
         self.net, self.z_scaler, self.y_scaler = net, z_scaler, y_scaler
         self._forward = Inference(net, z_scaler)
 
+    def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
+        """:func:`openev.models.rollout` in one compiled loop (:func:`_blackbox_rows`): row by row, so a
+        row's rollout does not depend on the batch it is in; each step is :meth:`predict`'s."""
+        u_t, d_t = np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1)  # [H, B, .]
+        x = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(np.asarray(x0, dtype=float)), (u_t.shape[1], N_X)))
+        xs = np.empty((len(x), u_t.shape[0] + 1, N_X))
+        bias = _NO_BIAS if bias is None else np.atleast_2d(np.asarray(bias, dtype=float))
+        f = self._forward
+        _blackbox_rows(x, np.asarray(u_t, dtype=float), np.asarray(d_t, dtype=float), *f.weights, f.width,
+                       self.y_scaler.mean, self.y_scaler.std, bias, xs)
+        return xs
+
     def predict(self, x, u, d) -> np.ndarray:
         x, u, d = broadcast(x, u, d)
-        dx = self.y_scaler.inverse(self._forward(features(x, u, d)))
-        out = x + dx
-        np.clip(out[:, 0], 0.0, 1.0, out=out[:, 0])
-        return out
+        return self.rollout(x, u[:, None], d[:, None])[:, 1]
 
 
 _TEMPS = np.array(TEMPS)
@@ -50,20 +59,78 @@ _NO_BIAS = np.zeros((1, N_X))
 
 
 @numba.njit(cache=True)
-def _correct_rows(out, y, q_cab, q_bat, sig, mu, k_surf, k_air, bias):
-    """Sci-ML's correction of the prior's step ``out[B, 8]`` in place: ``y[:, :NT]`` (standardised)
-    on the temperatures, the effective-COP factors ``y[:, NT]``, ``y[:, NT + 1]`` along the HVAC
-    heats ``q_cab``, ``q_bat`` [W] of the cabin air and the pack surface, then ``bias`` (``[B, 8]``,
-    or one row for every row: the offset-free MPC's disturbance estimate)."""
+def _blackbox_rows(x0, u_t, d_t, w0, b0, w1, b1, w2, b2, n_layers, n_hidden, skip, width, mu, sig, bias, xs):
+    """The black box's rollout ``xs[B, H + 1, 8]``: ``x' = x + mu + sig * NN([x, u, d])`` (SOC clipped to
+    [0, 1]), then ``bias`` (``[B, 8]`` or one row for all), row by row."""
+    n_x, n_u, n_d = x0.shape[1], u_t.shape[2], d_t.shape[2]
+    z = np.empty(n_x + n_u + n_d)
+    y = np.empty(n_x)
+    a = np.empty(w0.shape[1], dtype=np.float32)
+    h1 = np.empty(width, dtype=np.float32)
+    h2 = np.empty(width, dtype=np.float32)
     one = bias.shape[0] == 1
-    for r in range(out.shape[0]):
-        for j in range(NT):
-            out[r, _TEMPS[j]] += y[r, j] * sig[j] + mu[j]
-        out[r, 2] += y[r, NT + 1] * q_bat[r] * k_surf
-        out[r, 3] += y[r, NT] * q_cab[r] * k_air
-        b = 0 if one else r
-        for j in range(out.shape[1]):
-            out[r, j] += bias[b, j]
+    for r in range(x0.shape[0]):
+        br = 0 if one else r
+        for j in range(n_x):
+            xs[r, 0, j] = x0[r, j]
+        for k in range(u_t.shape[0]):
+            for j in range(n_x):
+                z[j] = xs[r, k, j]
+            for j in range(n_u):
+                z[n_x + j] = u_t[k, r, j]
+            for j in range(n_d):
+                z[n_x + n_u + j] = d_t[k, r, j]
+            forward_row(z, w0, b0, w1, b1, w2, b2, n_layers, n_hidden, skip, a, h1, h2, y)
+            for j in range(n_x):
+                v = xs[r, k, j] + (y[j] * sig[j] + mu[j])
+                if j == 0:
+                    v = min(max(v, 0.0), 1.0)
+                xs[r, k + 1, j] = v + bias[br, j]
+
+
+@numba.njit(cache=True, inline="always")
+def _correct_row(out, y, q_cab, q_bat, sig, mu, k_surf, k_air, bias, br):
+    """Sci-ML's correction of the prior's step ``out[8]`` in place: ``y[:NT]`` (standardised) on the
+    temperatures, the effective-COP factors ``y[NT]``, ``y[NT + 1]`` along the HVAC heats ``q_cab``,
+    ``q_bat`` [W] of the cabin air and the pack surface, then the row ``br`` of ``bias`` (the offset-free
+    MPC's disturbance estimate)."""
+    for j in range(NT):
+        out[_TEMPS[j]] += y[j] * sig[j] + mu[j]
+    out[2] += y[NT + 1] * q_bat * k_surf
+    out[3] += y[NT] * q_cab * k_air
+    for j in range(out.shape[0]):
+        out[j] += bias[br, j]
+
+
+@numba.njit(cache=True)
+def _sciml_rows(x0, pre, u_t, d_t, pv, kind, substeps, dt, w_charge, w0, b0, w1, b1, w2, b2, n_layers, n_hidden,
+                skip, width, sig, mu, k_surf, k_air, bias, xs):
+    """Sci-ML's rollout ``xs[B, H + 1, 8]``: each step the compiled prior (:func:`_advance_row`) on the
+    packed inputs ``pre[H, B, F]``, the network on ``[x, u, d]`` (:func:`~openev.models.mlp.forward_row`)
+    and :func:`_correct_row`; row by row, so a row's rollout does not depend on the batch it is in."""
+    p = pv[0]
+    n_x, n_u, n_d = x0.shape[1], u_t.shape[2], d_t.shape[2]
+    z = np.empty(n_x + n_u + n_d)
+    y = np.empty(NT + 2)
+    a = np.empty(w0.shape[1], dtype=np.float32)
+    h1 = np.empty(width, dtype=np.float32)
+    h2 = np.empty(width, dtype=np.float32)
+    one = bias.shape[0] == 1
+    for r in range(x0.shape[0]):
+        br = 0 if one else r
+        for j in range(n_x):
+            xs[r, 0, j] = x0[r, j]
+        for k in range(pre.shape[0]):
+            x, out = xs[r, k], xs[r, k + 1]
+            q_cab, q_bat = _advance_row(x, pre[k, r], p, kind, substeps, dt, w_charge, out)
+            for j in range(n_x):
+                z[j] = x[j]
+            for j in range(n_u):
+                z[n_x + j] = u_t[k, r, j]
+            for j in range(n_d):
+                z[n_x + n_u + j] = d_t[k, r, j]
+            forward_row(z, w0, b0, w1, b1, w2, b2, n_layers, n_hidden, skip, a, h1, h2, y)
+            _correct_row(out, y, q_cab, q_bat, sig, mu, k_surf, k_air, bias, br)
 
 
 class SciML:
@@ -96,34 +163,19 @@ class SciML:
         self._k_surf = CONTROL_DT_S / nominal.params.battery.c_surf_J_K
         self._sig = sig
 
-    def _correct(self, out, y, q_cab, q_bat, bias=None):
-        """Add the network's outputs ``y[B, NT + 2]`` to the prior's step ``out[B, 8]`` in place
-        (:func:`_correct_rows`; one function for :meth:`predict` and :meth:`rollout`)."""
-        _correct_rows(out, y, q_cab, q_bat, self._sig, self.y_scaler.mean, self._k_surf, self._k_air,
-                      _NO_BIAS if bias is None else bias)
-        return out
-
     def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
-        """:func:`rollout`, with the prior's state-independent terms computed once for the whole
-        horizon.  Each step is :meth:`predict`'s: the compiled prior (:func:`_advance_rows`), the
-        network (:class:`~openev.models.mlp.Inference`: BLAS products and numpy's vectorised
-        ``tanh``, several times faster than the scalar one compiled code calls) and
-        :meth:`_correct`; equal to stepping :meth:`predict` to round-off."""
-        nom, n = self.nominal, N_X
+        """:func:`openev.models.rollout` in one compiled loop (:func:`_sciml_rows`), with the prior's
+        state-independent terms computed once for the whole horizon; each step is :meth:`predict`'s."""
+        nom = self.nominal
         u_t, d_t = np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1)  # [H, B, .]
         pre = nom._packed_inputs(u_t, d_t)  # [H, B, F]
-        x = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(np.asarray(x0, dtype=float)), (pre.shape[1], n)))
-        z = np.empty((len(x), n + u_t.shape[2] + d_t.shape[2]))  # the network's input [x, u, d]
-        bias = None if bias is None else np.atleast_2d(np.asarray(bias, dtype=float))  # one row, or one per row
-        pv, q_first = compiled_params(nom.params), np.empty((2, len(x)))
-        xs = np.empty((len(x), u_seq.shape[1] + 1, n))
-        xs[:, 0] = x
-        for k in range(u_seq.shape[1]):
-            z[:, :n], z[:, n:n + N_U], z[:, n + N_U:] = x, u_t[k], d_t[k]
-            x_next = np.empty_like(x)
-            _advance_rows(x, pre[k], pv, nom.LIMIT, nom.substeps, nom.dt, nom._w_charge, x_next, q_first)
-            x = self._correct(x_next, self._forward(z), q_first[0], q_first[1], bias)
-            xs[:, k + 1] = x
+        x = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(np.asarray(x0, dtype=float)), (pre.shape[1], N_X)))
+        xs = np.empty((len(x), pre.shape[0] + 1, N_X))
+        bias = _NO_BIAS if bias is None else np.atleast_2d(np.asarray(bias, dtype=float))  # one row, or one per row
+        f = self._forward
+        _sciml_rows(x, pre, np.asarray(u_t, dtype=float), np.asarray(d_t, dtype=float), compiled_params(nom.params),
+                    nom.LIMIT, nom.substeps, nom.dt, nom._w_charge, *f.weights, f.width, self._sig, self.y_scaler.mean,
+                    self._k_surf, self._k_air, bias, xs)
         return xs
 
     @staticmethod
@@ -136,5 +188,4 @@ class SciML:
 
     def predict(self, x, u, d) -> np.ndarray:
         x, u, d = broadcast(x, u, d)
-        out, (q_cab, q_bat) = self.nominal.predict_with_hvac(x, u, d)
-        return self._correct(out, self._forward(np.concatenate([x, u, d], axis=1)), q_cab, q_bat)
+        return self.rollout(x, u[:, None], d[:, None])[:, 1]

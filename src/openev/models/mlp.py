@@ -15,7 +15,10 @@ import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
+
+from .. import elementary as em
 
 
 @dataclass
@@ -141,48 +144,133 @@ class MLP:
         return cls.load(io.BytesIO(data))
 
 
-INFERENCE_DTYPE = np.float32  # what a trained network is evaluated in (:class:`Inference`)
+MAX_LAYERS = 3  # weight matrices :class:`Inference` evaluates (two hidden layers; the surrogates have two)
+
+
+@numba.njit(cache=True, inline="always")
+def _dense(src, n_src, w, b, dst):
+    """``dst[j] = b[j] + sum_k src[k] w[k, j]`` over ``k = 0 .. n_src - 1`` (float32), in a fixed order:
+    the inputs in groups of four, ``dst += (s0 w0 + s1 w1) + (s2 w2 + s3 w3)``, then one at a time.
+
+    The loop over the outputs ``j`` is innermost, so it vectorises without reordering any sum:
+    every output is the same sequence of roundings on every CPU and at any SIMD width (the
+    grouping, one load and store of ``dst`` per four inputs, is for speed)."""
+    n_out = w.shape[1]
+    for j in range(n_out):
+        dst[j] = b[j]
+    k = 0
+    while k + 4 <= n_src:
+        s0, s1, s2, s3 = src[k], src[k + 1], src[k + 2], src[k + 3]
+        for j in range(n_out):
+            dst[j] += (s0 * w[k, j] + s1 * w[k + 1, j]) + (s2 * w[k + 2, j] + s3 * w[k + 3, j])
+        k += 4
+    while k < n_src:
+        s = src[k]
+        for j in range(n_out):
+            dst[j] += s * w[k, j]
+        k += 1
+
+
+@numba.njit(cache=True, inline="always")
+def _tanh_layer(src, n, dst):
+    for j in range(n):
+        dst[j] = em.tanh32(src[j])
+
+
+@numba.njit(cache=True, inline="always")
+def forward_row(z, w0, b0, w1, b1, w2, b2, n_layers, n_hidden, skip, a, h1, h2, y):
+    """The network on one raw input row ``z[n_in]`` (float64) into ``y[n_out]`` (float64).
+
+    ``n_layers`` (1 to :data:`MAX_LAYERS`) weight matrices ``w0[n_in, n_hidden (+ n_out)]``, ``w1``, ``w2``
+    (unused ones are placeholders) with their biases; the first maps the input to the first hidden
+    layer and the skip path together (``[W0 | S]``, :class:`Inference`), tanh
+    (:func:`openev.elementary.tanh32`) between layers, the skip path added to the output.
+    ``a``, ``h1``, ``h2`` are float32 scratch as wide as the first layer, and as the widest layer."""
+    n_in, n_out = z.shape[0], y.shape[0]
+    for k in range(n_in):  # the input in float32 (h1 is free until the first tanh)
+        h1[k] = np.float32(z[k])
+    _dense(h1, n_in, w0, b0, a)
+    if n_layers == 1:
+        for j in range(n_out):
+            h2[j] = a[j]
+    else:
+        _tanh_layer(a, n_hidden, h1)
+        _dense(h1, n_hidden, w1, b1, h2)
+        if n_layers == 3:
+            n2 = w1.shape[1]
+            _tanh_layer(h2, n2, h1)
+            _dense(h1, n2, w2, b2, h2)
+    if skip:
+        for j in range(n_out):
+            y[j] = np.float64(h2[j] + a[n_hidden + j])
+    else:
+        for j in range(n_out):
+            y[j] = np.float64(h2[j])
+
+
+@numba.njit(cache=True)
+def _forward_rows(z, w0, b0, w1, b1, w2, b2, n_layers, n_hidden, skip, width, y):
+    a = np.empty(w0.shape[1], dtype=np.float32)
+    h1 = np.empty(width, dtype=np.float32)
+    h2 = np.empty(width, dtype=np.float32)
+    for r in range(z.shape[0]):
+        forward_row(z[r], w0, b0, w1, b1, w2, b2, n_layers, n_hidden, skip, a, h1, h2, y[r])
 
 
 class Inference:
     """A trained :class:`MLP` for evaluation only: ``y = net((z - mean) / std)`` for raw inputs ``z``.
 
     The input standardisation is folded into the first layer and the skip path, and the two are
-    one matrix product (``[W0 | S]``).  The products and tanh run in ``dtype`` (single precision
-    by default: the hidden layers are compute-bound, and float32 halves the matrix products and
-    quarters tanh on this machine's SIMD units, see ``make bench``); the output is float64.  The
-    network was trained in float64; evaluated in float32 its outputs differ from
-    :meth:`MLP.forward` by a few 1e-7 relative (a unit test bounds it), far below the residual's
-    own training error.  ``dtype=np.float64`` gives :meth:`MLP.forward` to round-off.
+    one matrix (``[W0 | S]``).  The network is evaluated in single precision, row by row, by
+    compiled loops with a fixed order of every sum and the branch-free ``tanh32``
+    (:func:`forward_row`): the same bits on every x86-64 CPU and whatever batch a row is evaluated
+    in (BLAS, which the project used before, picks its kernel, and so the order of its sums, by
+    CPU and matrix shape).  The network was trained in float64; evaluated so, its outputs differ
+    from :meth:`MLP.forward` by a few 1e-7 of their scale (a unit test bounds it), far below the
+    residual's own training error.
     """
 
-    def __init__(self, net: MLP, scaler: Scaler | None = None, dtype=INFERENCE_DTYPE):
+    def __init__(self, net: MLP, scaler: Scaler | None = None):
+        if len(net.weights) > MAX_LAYERS:
+            raise ValueError(f"Inference evaluates networks of at most {MAX_LAYERS - 1} hidden layers, got sizes {net.sizes}")
         mean = np.zeros(net.sizes[0]) if scaler is None else scaler.mean
         std = np.ones(net.sizes[0]) if scaler is None else scaler.std
         first = net.weights[0] / std[:, None]
-        bias = net.biases[0] - mean @ first
-        self.n_hidden = first.shape[1]
+        b0 = np.asarray(net.biases[0], dtype=float)
+        self.n_hidden = first.shape[1]  # the first layer's own outputs (the output itself for a one-layer net)
         if net.skip:
-            s = net.skip_w / std[:, None]
-            first, bias = np.hstack([first, s]), np.concatenate([bias, -mean @ s])
-        self.skip = net.skip
-        self.dtype = np.dtype(dtype)
-        cast = lambda a: np.ascontiguousarray(a, dtype=self.dtype)  # noqa: E731
+            first = np.hstack([first, net.skip_w / std[:, None]])
+            b0 = np.concatenate([b0, np.zeros(net.sizes[-1])])
+        bias = b0 - _fixed_order_dot(mean, first)
+        self.skip = bool(net.skip)
+        self.n_layers = len(net.weights)
+        cast = lambda a: np.ascontiguousarray(a, dtype=np.float32)  # noqa: E731
         self.w0, self.b0 = cast(first), cast(bias)
-        self.ws = [cast(w) for w in net.weights[1:]]
-        self.bs = [cast(b) for b in net.biases[1:]]
+        rest = [(cast(w), cast(b)) for w, b in zip(net.weights[1:], net.biases[1:])]
+        rest += [(np.zeros((1, 1), np.float32), np.zeros(1, np.float32))] * (MAX_LAYERS - 1 - len(rest))
+        (self.w1, self.b1), (self.w2, self.b2) = rest
+        self.n_out = net.sizes[-1]
+        self.width = int(max(net.sizes))
+
+    @property
+    def weights(self) -> tuple:
+        """The arguments :func:`forward_row` takes after the input row (for compiled callers)."""
+        return (self.w0, self.b0, self.w1, self.b1, self.w2, self.b2, self.n_layers, self.n_hidden, self.skip)
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         """Outputs ``[B, n_out]`` (float64) of raw inputs ``z[B, n_in]``: tanh between layers, as :meth:`MLP.forward`."""
-        a = np.asarray(z, dtype=self.dtype) @ self.w0
-        a += self.b0
-        h = a[:, :self.n_hidden] if self.skip else a
-        for w, b in zip(self.ws, self.bs):
-            h = np.tanh(h) @ w
-            h += b
-        if self.skip:
-            h += a[:, self.n_hidden:]
-        return h.astype(np.float64)
+        z = np.ascontiguousarray(np.atleast_2d(np.asarray(z, dtype=float)))
+        y = np.empty((len(z), self.n_out))
+        _forward_rows(z, *self.weights, self.width, y)
+        return y
+
+
+def _fixed_order_dot(v: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``v @ m`` summed over the rows of ``m`` in order (numpy's ``@`` calls BLAS, whose order depends on the CPU)."""
+    acc = np.zeros(m.shape[1])
+    for k in range(m.shape[0]):
+        acc = acc + v[k] * m[k]
+    return acc
 
 
 @dataclass

@@ -107,47 +107,78 @@ def latent_W(cooling, f_fresh, m_blow, t_amb, t_air, w, w_amb, p_amb, q_cab, p):
 
 
 @numba.njit(cache=True)
-def _advance_rows(x, h, pv, kind, substeps, dt, w_charge, out, q_first):
-    """One control step of every row of ``x`` (``substeps`` Euler steps of ``dt``) into ``out``, and
-    the first substep's HVAC heats into ``q_first``."""
-    p = pv[0]
+def _advance_row(x, hr, p, kind, substeps, dt, w_charge, out):
+    """One control step of one state ``x[8]`` (``substeps`` Euler steps of ``dt``) with the step's packed
+    inputs ``hr`` into ``out[8]``; returns the first substep's HVAC heats ``(q_cab, q_bat)``."""
     b, cab = p.battery, p.cabin
     m_a = cabin.dry_air_kg(cab)
     n_euler = SUBSTEPS // substeps  # the plant's 1 s steps per substep
+    cooling = hr[COOLING] > 0.5
+    t_amb = hr[T_AMB]
+    soc, t_core, t_surf, t_air, t_trim = x[0], x[1], x[2], x[3], x[4]
+    t_env, w = x[6], x[7]
+    charge = 0.0  # the plant's sum of 1 s currents, from the substep currents
+    q_cab_first, q_bat_first = 0.0, 0.0
+    for m in range(substeps):
+        pack = battery.pack_current(soc, t_core, hr[P_DEMAND], b)
+        i = pack.i_A
+        q_cab, q_bat = delivered_W(hr[Q_CAB], hr[Q_BAT], hr[SIGN], hr[F_FRESH], hr[M_BLOW], hr[U_PUMP], cooling,
+                                   t_amb, t_air, t_surf, p, kind)
+        q_lat, m_cond = latent_W(cooling, hr[F_FRESH], hr[M_BLOW], t_amb, t_air, w, hr[W_AMB], hr[P_AMB], q_cab, p)
+        if m == 0:
+            q_cab_first, q_bat_first = q_cab, q_bat
+        q_cab = q_cab + q_lat  # the sensible part reaches the air
+        w = moisture.humidity_after_euler_steps(w, hr[W_AMB], hr[M_FRESH], hr[WATER_GEN] - m_cond, n_euler,
+                                                DT_S, m_a)
+        charge += w_charge[m] * i
+        q_cs = hr[G_CS] * (t_core - t_surf)
+        soc = soc + dt * battery.soc_rate(i, b)
+        t_core_n = t_core + dt * battery.core_heat_W(pack.q_gen_W, q_cs) / b.c_core_J_K
+        t_surf = t_surf + dt * battery.surface_heat_W(q_cs, q_bat, hr[P_PUMP], t_surf, t_amb,
+                                                      b.ha_W_K) / b.c_surf_J_K
+        t_air_n = t_air + dt * cabin.air_heat_W(t_air, t_trim, t_env, t_amb, q_cab, hr[P_BLOW], hr[Q_OCC],
+                                                hr[Q_TR], hr[G_AIR], cab) / cab.c_air_J_K
+        t_trim_n = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, t_env, hr[Q_TR], cab) / cab.c_trim_J_K
+        q_ext = cabin.envelope_exterior_W(t_env, t_amb, hr[T_SKY], hr[V_AIR], cab, p.body)
+        t_env = t_env + dt * cabin.envelope_heat_W(t_air, t_trim, t_env, hr[Q_ABS], q_ext, cab) / cab.c_env_J_K
+        t_core, t_air, t_trim = t_core_n, t_air_n, t_trim_n
+    co2 = air.co2_after_euler_steps(x[5], hr[M_FRESH], hr[N_OCC], SUBSTEPS, DT_S, cab, p.air)
+    out[0] = min(max(x[0] + DT_S * battery.soc_rate(charge, b), 0.0), 1.0)
+    out[1], out[2], out[3], out[4], out[6] = t_core, t_surf, t_air, t_trim, t_env
+    out[7] = w
+    out[5] = co2
+    return q_cab_first, q_bat_first
+
+
+@numba.njit(cache=True)
+def _advance_rows(x, h, pv, kind, substeps, dt, w_charge, out, q_first):
+    """One control step of every row of ``x`` (:func:`_advance_row`) into ``out``, and the first substep's
+    HVAC heats into ``q_first``."""
+    p = pv[0]
     for r in range(x.shape[0]):
-        hr = h[r]
-        cooling = hr[COOLING] > 0.5
-        t_amb = hr[T_AMB]
-        soc, t_core, t_surf, t_air, t_trim = x[r, 0], x[r, 1], x[r, 2], x[r, 3], x[r, 4]
-        t_env, w = x[r, 6], x[r, 7]
-        charge = 0.0  # the plant's sum of 1 s currents, from the substep currents
-        for m in range(substeps):
-            pack = battery.pack_current(soc, t_core, hr[P_DEMAND], b)
-            i = pack.i_A
-            q_cab, q_bat = delivered_W(hr[Q_CAB], hr[Q_BAT], hr[SIGN], hr[F_FRESH], hr[M_BLOW], hr[U_PUMP], cooling,
-                                       t_amb, t_air, t_surf, p, kind)
-            q_lat, m_cond = latent_W(cooling, hr[F_FRESH], hr[M_BLOW], t_amb, t_air, w, hr[W_AMB], hr[P_AMB], q_cab, p)
-            if m == 0:
-                q_first[0, r], q_first[1, r] = q_cab, q_bat
-            q_cab = q_cab + q_lat  # the sensible part reaches the air
-            w = moisture.humidity_after_euler_steps(w, hr[W_AMB], hr[M_FRESH], hr[WATER_GEN] - m_cond, n_euler,
-                                                    DT_S, m_a)
-            charge += w_charge[m] * i
-            q_cs = hr[G_CS] * (t_core - t_surf)
-            soc = soc + dt * battery.soc_rate(i, b)
-            t_core_n = t_core + dt * battery.core_heat_W(pack.q_gen_W, q_cs) / b.c_core_J_K
-            t_surf = t_surf + dt * battery.surface_heat_W(q_cs, q_bat, hr[P_PUMP], t_surf, t_amb,
-                                                          b.ha_W_K) / b.c_surf_J_K
-            t_air_n = t_air + dt * cabin.air_heat_W(t_air, t_trim, t_env, t_amb, q_cab, hr[P_BLOW], hr[Q_OCC],
-                                                    hr[Q_TR], hr[G_AIR], cab) / cab.c_air_J_K
-            t_trim_n = t_trim + dt * cabin.trim_heat_W(t_air, t_trim, t_env, hr[Q_TR], cab) / cab.c_trim_J_K
-            q_ext = cabin.envelope_exterior_W(t_env, t_amb, hr[T_SKY], hr[V_AIR], cab, p.body)
-            t_env = t_env + dt * cabin.envelope_heat_W(t_air, t_trim, t_env, hr[Q_ABS], q_ext, cab) / cab.c_env_J_K
-            t_core, t_air, t_trim = t_core_n, t_air_n, t_trim_n
-        out[r, 0] = min(max(x[r, 0] + DT_S * battery.soc_rate(charge, b), 0.0), 1.0)
-        out[r, 1], out[r, 2], out[r, 3], out[r, 4], out[r, 6] = t_core, t_surf, t_air, t_trim, t_env
-        out[r, 7] = w
-        out[r, 5] = air.co2_after_euler_steps(x[r, 5], hr[M_FRESH], hr[N_OCC], SUBSTEPS, DT_S, cab, p.air)
+        q_first[0, r], q_first[1, r] = _advance_row(x[r], h[r], p, kind, substeps, dt, w_charge, out[r])
+
+
+@numba.njit(cache=True)
+def _rollout_rows(x0, pre, pv, kind, substeps, dt, w_charge, bias, xs):
+    """The open-loop rollout ``xs[B, H + 1, 8]`` from ``x0[B, 8]`` over the packed inputs ``pre[H, B, F]``,
+    ``bias`` (``[B, 8]``, or one row for every row) added after every step; row by row, so a row's
+    rollout does not depend on the batch it is in."""
+    p = pv[0]
+    one = bias.shape[0] == 1
+    x = np.empty(x0.shape[1])
+    for r in range(x0.shape[0]):
+        xs[r, 0] = x0[r]
+        x[:] = x0[r]
+        br = 0 if one else r
+        for k in range(pre.shape[0]):
+            _advance_row(x, pre[k, r], p, kind, substeps, dt, w_charge, xs[r, k + 1])
+            for j in range(x.shape[0]):
+                xs[r, k + 1, j] += bias[br, j]
+                x[j] = xs[r, k + 1, j]
+
+
+_NO_BIAS = np.zeros((1, N_X))
 
 
 class PhysicsModel:
@@ -243,15 +274,11 @@ class PhysicsModel:
 
     def rollout(self, x0, u_seq, d_seq, bias=None) -> np.ndarray:
         """:func:`openev.models.rollout` with the state-independent terms computed once for the horizon."""
-        x = np.atleast_2d(np.asarray(x0, dtype=float))
         pre = self._packed_inputs(np.swapaxes(u_seq, 0, 1), np.swapaxes(d_seq, 0, 1))  # [H, B, F]
+        x = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(np.asarray(x0, dtype=float)), (pre.shape[1], N_X)))
         xs = np.empty((len(x), u_seq.shape[1] + 1, N_X))
-        xs[:, 0] = x
-        for k in range(u_seq.shape[1]):
-            x = self._advance(x, pre[k])[0]
-            if bias is not None:
-                x += bias
-            xs[:, k + 1] = x
+        bias = _NO_BIAS if bias is None else np.atleast_2d(np.asarray(bias, dtype=float))
+        _rollout_rows(x, pre, compiled_params(self.params), self.LIMIT, self.substeps, self.dt, self._w_charge, bias, xs)
         return xs
 
     def closure_directions(self, x, u, d) -> np.ndarray:

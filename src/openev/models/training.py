@@ -30,8 +30,8 @@ import numpy as np
 import pandas as pd
 
 from .. import data, draws, plant
+from .. import elementary as em
 from ..params import PlantParams
-from ..physics import elementary as em
 from ..physics import heatpump, psychro, roadload
 from ..units import c_to_k
 from ..vocabulary import CONTROL_DT_S, N_D, N_U, N_X, OBSERVED, TEMPS

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import elementary as em
 from ..params import AirQualityParams, CabinParams
-from . import elementary as em
 from .kernel import asfloat, kernel
 
 PPM = 1e6  # ppm per unit volume fraction

@@ -37,9 +37,9 @@ from collections import namedtuple
 
 import numpy as np
 
+from .. import elementary as em
 from ..params import BatteryParams
 from ..units import R_GAS_J_MOL_K, S_PER_H
-from . import elementary as em
 from .kernel import asfloat, clip, kernel
 
 PackState = namedtuple("PackState", ["v_oc_V", "r0_ohm", "p_load_W", "i_A", "q_gen_W"])

@@ -22,8 +22,8 @@ import numpy as np
 from numba.core import types
 from numba.extending import overload
 
+from .. import elementary as em
 from ..params import BodyParams
-from . import elementary as em
 from . import exterior
 
 SOUTH_DEG = 180.0  # the heading of the geometry as built (the car faces -y = south)

@@ -17,9 +17,9 @@ import math
 import numba
 import numpy as np
 
+from .. import elementary as em
 from ..params import ComfortParams
 from ..units import ZERO_C_K
-from . import elementary as em
 from .kernel import asfloat, kernel
 
 PMV_SCALE = 3.0  # the seven-point thermal sensation scale ends at +-3

@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import elementary as em
 from ..units import SIGMA_W_M2K4  # Stefan-Boltzmann (CODATA 2018)
-from . import elementary as em
 from . import solar
 from .kernel import asfloat, kernel
 

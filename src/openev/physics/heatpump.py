@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import elementary as em
 from ..params import HeatPumpParams
-from . import elementary as em
 from .kernel import asfloat, kernel, where
 
 

@@ -8,11 +8,7 @@ arguments.  The three numpy calls that have no scalar form in numba are written 
 helpers here, which are numpy's own functions from Python and plain scalar expressions when
 compiled: :func:`where`, :func:`clip`, :func:`alltrue` and :func:`asfloat`.
 
-Compiled code is cached on disk (numba's ``cache=True``) under ``$OPENEV_CACHE/numba/<digest>``,
-the digest a sha256 of every source file of the package: numba checks only the timestamp of
-the file that holds a cached function, not of the kernels it calls from other modules, so any
-edit anywhere starts a fresh cache instead of running stale compiled code (``NUMBA_CACHE_DIR``,
-when set, wins).
+Compiled code is cached on disk where :mod:`openev.jit` puts it.
 
 Parameter dataclasses cannot enter compiled code; :func:`compiled_params` mirrors a
 :class:`~openev.params.PlantParams` as a nested numpy record with the same attribute names (every
@@ -22,31 +18,13 @@ field and property, as floats), so ``p.battery.c_core_J_K`` reads the same in bo
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import os
 from functools import lru_cache
-from pathlib import Path
 
-import numba
 import numpy as np
 from numba.core import types
 from numba.extending import overload, register_jitable
 
-from .. import paths
-
-
-def _source_digest() -> str:
-    package = Path(__file__).resolve().parents[1]
-    h = hashlib.sha256()
-    for f in sorted(package.rglob("*.py")):
-        h.update(f.relative_to(package).as_posix().encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:16]
-
-
-# before any cached kernel is decorated (every module with one imports this module first)
-if not os.environ.get("NUMBA_CACHE_DIR"):
-    numba.config.CACHE_DIR = str(paths.cache() / "numba" / _source_digest())
+from .. import jit  # noqa: F401  (first: it places the compiled-code cache before any kernel is cached)
 
 
 def kernel(fn):

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numba
 
-from . import elementary as em
+from .. import elementary as em
 from . import psychro
 from .kernel import asfloat, kernel, where
 

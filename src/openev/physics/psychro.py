@@ -27,8 +27,8 @@ from __future__ import annotations
 
 import numba
 
+from .. import elementary as em
 from ..units import ZERO_C_K
-from . import elementary as em
 from .kernel import asfloat, kernel
 
 EPS_WATER_AIR = 0.621945  # ratio of the molar masses of water vapour and dry air (ashrae2021)

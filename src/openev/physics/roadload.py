@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import elementary as em
 from ..params import VehicleParams
 from ..units import J_PER_KWH
-from . import elementary as em
 
 #: Motor + inverter efficiency against the shaft power's fraction of the peak motor power:
 #: FASTSim's large-motor baseline curve (fastsim2015; fractions 0, 0.02, ..., 1) raised by

@@ -1,6 +1,6 @@
 """The sun: its position, the extraterrestrial irradiance, air mass and the sky's diffuse light on a tilted surface.
 
-Written on :mod:`.elementary` so that a trip's solar disturbances are the same bits on every
+Written on :mod:`openev.elementary` so that a trip's solar disturbances are the same bits on every
 machine (pvlib, which the project used before, evaluates the same models through numpy's and the C
 library's trigonometry, whose last bits differ between CPUs).  ``tests/unit/test_solar.py`` holds
 every function to pvlib (Holmgren et al. 2018): the sun's apparent zenith and azimuth within 0.01
@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from . import elementary as em
+from .. import elementary as em
 
 SOLAR_CONSTANT_W_M2 = 1366.1  # the value pvlib and Spencer's fit use (Gueymard 2004: 1366.1 W/m2)
 J2000_UNIX_S = 946728000  # 2000-01-01 12:00 UTC, Julian day 2451545.0 (the equations take UT for TT: < 0.001 deg)
@@ -105,7 +105,7 @@ def position(times: pd.DatetimeIndex, latitude_deg: float, longitude_deg: float,
 
 def day_of_year(times: pd.DatetimeIndex) -> np.ndarray:
     """The UTC day of the year of tz-aware ``times`` (1 .. 366), as pvlib counts it."""
-    return pd.DatetimeIndex(times).tz_convert("UTC").dayofyear.to_numpy()
+    return pd.DatetimeIndex(times).tz_convert("UTC").day_of_year.to_numpy()
 
 
 def extraterrestrial_W_m2(day_of_year) -> np.ndarray:

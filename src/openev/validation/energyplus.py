@@ -209,7 +209,7 @@ def drivers(d: pd.DataFrame, bp: BodyParams = BODY) -> dict[str, np.ndarray]:
     ``q_glaz_W`` what the glazing transmits per unit normal transmittance, ``q_body_W`` the
     irradiance times area on the sunlit opaque surfaces; ``ghi_W_m2`` the horizontal irradiance.
     """
-    from ..physics import elementary as em
+    from .. import elementary as em
     from ..physics import exterior, solar
 
     stamp = pd.Timestamp(2001, 1, 1, tz=SITE["tz"])

@@ -39,9 +39,9 @@ import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
-from . import kernel  # noqa: F401  (places the compiled-code cache first)
+from . import jit  # noqa: F401  (places the compiled-code cache first)
 
 # ------------------------------------------------------------------ constants, derived exactly
 getcontext().prec = 60
@@ -80,7 +80,6 @@ MAX_REDUCE = float(2 ** 19) * PI_2  # sin/cos/tan: beyond it the reduction loses
 
 # Taylor coefficients (Python's int/int division is correctly rounded)
 _INV_FACT = tuple(1 / math.factorial(n) for n in range(26))
-_ATANH_ODD = tuple(2 / (2 * k + 1) for k in range(1, 12))  # log: 2 s^(2k) / (2k + 1), k = 1..11
 _ATAN_ODD = tuple((-1) ** k / (2 * k + 1) for k in range(1, 15))  # arctan: u^(2k+1) terms, k = 1..14
 
 
@@ -92,8 +91,10 @@ def _quadratic_through(points) -> tuple[float, float, float]:
     return float(y0 - b * x0 - c * x0 * x0), float(b), float(c)
 
 
-# cbrt's first guess on [1, 8): the parabola through the exact cube roots at 1, 27/8 and 8
-_CBRT_G = _quadratic_through([(1, 1), (Fraction(27, 8), Fraction(3, 2)), (8, 2)])
+# cbrt's first guess of m**(-1/3) on [1, 2): the parabola through exact values at 1, 1331/1000 and 125/64,
+# and 2**(-r/3) for the exponent's remainder r
+_ICBRT_G = _quadratic_through([(1, 1), (Fraction(1331, 1000), Fraction(10, 11)), (Fraction(125, 64), Fraction(4, 5))])
+_ICBRT_2 = np.array([float(Decimal(2) ** (Decimal(-r) / 3)) for r in range(3)])
 
 
 # ------------------------------------------------------------------ bit access (compiled code only)
@@ -119,13 +120,13 @@ def _from_bits(typingctx, i):
     return sig, codegen
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _pow2(k):
     """2**k for an integer -1022 <= k <= 1023, exactly."""
     return _from_bits(np.int64(k + 1023) << np.int64(52))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _scale(y, k):
     """y * 2**k (exact unless the result is subnormal, then rounded once), for y near 1."""
     if k > 1023:
@@ -136,101 +137,111 @@ def _scale(y, k):
 
 
 # ------------------------------------------------------------------ exp, expm1, log, power
-@numba.njit(cache=True)
-def _expm1_reduced(r):
-    """exp(r) - 1 for |r| <= ln(2)/2 + tiny: the Taylor series to degree 13 (truncation < 5e-18)."""
+# Tang's table-driven method (Tang, ACM TOMS 15 (1989) 144-157 and 16 (1990) 378-400): with a table
+# of 2**(j/64) (exp) or of ln(j/128) and 128/j (log), the polynomial on the reduced argument needs
+# only degree 6 or 7.  The tables are correctly rounded values computed in decimal arithmetic at
+# import, in two parts (hi + lo) where the sum must carry more than a double.
+EXP_N = 64
+_EXP_TAB = [Decimal(2) ** (Decimal(j) / EXP_N) for j in range(EXP_N)]
+EXP_T_HI = np.array([float(t) for t in _EXP_TAB])
+EXP_T_LO = np.array([float(t - Decimal(float(t))) for t in _EXP_TAB])
+LN2_N_HI, _r = _split(_LN2 / EXP_N, 32)  # k * LN2_N_HI is exact for |k| < 2**21
+LN2_N_LO = float(_r)
+INV_LN2_N = float(EXP_N / _LN2)
+LOG_N = 128
+LOG_F_HI, LOG_F_LO, LOG_INV_F = np.zeros(183), np.zeros(183), np.zeros(183)
+for _j in range(90, 183):  # j / 128 covers [sqrt(1/2), sqrt(2)] (j = 91 .. 181)
+    _lf = (Decimal(_j) / LOG_N).ln()
+    LOG_F_HI[_j] = float(_lf)
+    LOG_F_LO[_j] = float(_lf - Decimal(float(_lf)))
+    LOG_INV_F[_j] = float(Decimal(LOG_N) / _j)
+del _r, _j, _lf
+
+
+@numba.njit(cache=True, inline="always")
+def _expm1_small(r):
+    """exp(r) - 1 for |r| <= ln(2)/128: Taylor to degree 6 (truncation < 3e-20)."""
     c = _INV_FACT
-    q = c[13]
-    q = c[12] + r * q
-    q = c[11] + r * q
-    q = c[10] + r * q
-    q = c[9] + r * q
-    q = c[8] + r * q
-    q = c[7] + r * q
-    q = c[6] + r * q
-    q = c[5] + r * q
-    q = c[4] + r * q
-    q = c[3] + r * q
-    q = c[2] + r * q
-    return r + r * r * q
+    return r + r * r * (c[2] + r * (c[3] + r * (c[4] + r * (c[5] + r * c[6]))))
 
 
-@numba.njit(cache=True)
-def _reduce_ln2(x):
-    """x = k ln 2 + r with |r| <= ln(2)/2: returns (k as an int, r)."""
-    k = math.floor(x * INV_LN2 + 0.5)
-    r = (x - k * LN2_HI) - k * LN2_LO
-    return int(k), r
+@numba.njit(cache=True, inline="always")
+def _reduce_exp(x):
+    """x = (64 k + j) ln(2)/64 + r with 0 <= j < 64 and |r| <= ln(2)/128: returns (k, j, r)."""
+    kk = math.floor(x * INV_LN2_N + 0.5)
+    r = (x - kk * LN2_N_HI) - kk * LN2_N_LO
+    ki = np.int64(kk)
+    return int(ki >> np.int64(6)), int(ki & np.int64(EXP_N - 1)), r
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _exp(x):
-    """e**x [1] of a float64, within 1 ulp, the same bits on every machine."""
+    """e**x [1] of a float64, within 1 ulp, the same bits on every machine:
+    2**k 2**(j/64) (1 + expm1(r)) (:func:`_reduce_exp`)."""
     if x != x:
         return x
     if x > EXP_MAX:
         return math.inf
     if x < EXP_MIN:
         return 0.0
-    k, r = _reduce_ln2(x)
-    return _scale(1.0 + _expm1_reduced(r), k)
+    k, j, r = _reduce_exp(x)
+    t = EXP_T_HI[j]
+    return _scale(t + (EXP_T_LO[j] + t * _expm1_small(r)), k)
 
 
 @numba.njit(cache=True)
 def _expm1(x):
-    """e**x - 1 [1], accurate near 0 as well (within 1 ulp)."""
+    """e**x - 1 [1], accurate near 0 as well (within 1 ulp): 2**k 2**(j/64) - 1 (exact for |x| < 0.69)
+    plus 2**k 2**(j/64) expm1(r)."""
     if x != x:
         return x
-    if abs(x) <= 0.34657359027997264:
-        return _expm1_reduced(x)
-    if x > 40.0 or x < -40.0:
-        return _exp(x) - 1.0
-    k, r = _reduce_ln2(x)
-    # 2^k (e^r - 1) + (2^k - 1): both parts exact, one rounding in the sum
-    return _scale(_expm1_reduced(r), k) + (_pow2(k) - 1.0)
+    if abs(x) <= 0.005415212348111709:  # ln(2)/128: no reduction
+        return _expm1_small(x)
+    if x > EXP_MAX:
+        return math.inf
+    if x < -40.0:
+        return -1.0
+    k, j, r = _reduce_exp(x)
+    s_hi = _scale(EXP_T_HI[j], k)
+    s_lo = _scale(EXP_T_LO[j], k)
+    return (s_hi - 1.0) + (s_lo + s_hi * _expm1_small(r))
 
 
-@numba.njit(cache=True)
+SQRT2_MANTISSA = int(np.array([SQRT2]).view(np.int64)[0]) & 0x000FFFFFFFFFFFFF
+
+
+@numba.njit(cache=True, inline="always")
+def _log_normal(x):
+    """:func:`_log` of a positive, normal, finite x, branch-free (a branch on the mantissa would be
+    mispredicted half the time on varied data, and costs more than the rest together)."""
+    b = _bits(x)
+    mant = b & np.int64(0x000FFFFFFFFFFFFF)
+    big = np.int64(mant > np.int64(SQRT2_MANTISSA))  # m > sqrt(2): halve it, one more in the exponent
+    e = (b >> np.int64(52)) - np.int64(1023) + big
+    m = _from_bits(mant | ((np.int64(0x3FF) - big) << np.int64(52)))
+    j = np.int64(m * LOG_N + 0.5)
+    f = m - np.float64(j) * (1.0 / LOG_N)  # exact (Sterbenz)
+    u = f * LOG_INV_F[j]
+    q = u - u * u * (0.5 - u * (1.0 / 3.0 - u * (0.25 - u * (0.2 - u * (1.0 / 6.0 - u * (1.0 / 7.0))))))
+    de = np.float64(e)
+    return (de * LN2_HI + LOG_F_HI[j]) + (q + (de * LN2_LO + LOG_F_LO[j]))
+
+
+@numba.njit(cache=True, inline="always")
 def _log(x):
     """Natural logarithm [1] of a float64 (NaN below 0, -inf at 0), within 1 ulp.
 
-    x = m 2**e with m in [sqrt(1/2), sqrt(2)); with f = m - 1 and s = f / (2 + f),
-    log m = 2 atanh s = f - (f**2/2 - s (f**2/2 + R(s**2))), R the atanh series' tail."""
+    x = m 2**e with m in [sqrt(1/2), sqrt(2)); F = j/128 the nearest table point and u = (m - F)/F
+    (m - F exact): ln x = e ln 2 + ln F + ln(1 + u), the last by Taylor to degree 7 (|u| <= 1/180)."""
+    if x > 2.2250738585072014e-308 and x < math.inf:
+        return _log_normal(x)
     if x != x or x < 0.0:
         return math.nan
     if x == 0.0:
         return -math.inf
     if x == math.inf:
         return x
-    e = 0
-    if x < 2.2250738585072014e-308:  # subnormal: scale into the normal range first
-        x *= 18014398509481984.0  # 2**54
-        e = -54
-    b = _bits(x)
-    e += int((b >> np.int64(52)) & np.int64(0x7FF)) - 1023
-    m = _from_bits((b & np.int64(0x000FFFFFFFFFFFFF)) | np.int64(0x3FF0000000000000))
-    if m > SQRT2:
-        m *= 0.5
-        e += 1
-    f = m - 1.0  # exact (Sterbenz)
-    s = f / (2.0 + f)
-    z = s * s
-    c = _ATANH_ODD
-    r = c[10]
-    r = c[9] + z * r
-    r = c[8] + z * r
-    r = c[7] + z * r
-    r = c[6] + z * r
-    r = c[5] + z * r
-    r = c[4] + z * r
-    r = c[3] + z * r
-    r = c[2] + z * r
-    r = c[1] + z * r
-    r = c[0] + z * r
-    r = z * r
-    hfsq = 0.5 * f * f
-    de = float(e)
-    return de * LN2_HI - ((hfsq - (s * (hfsq + r) + de * LN2_LO)) - f)
+    return _log_normal(x * 18014398509481984.0) - 54.0 * LN2_HI - 54.0 * LN2_LO  # subnormal: times 2**54
 
 
 @numba.njit(cache=True)
@@ -243,7 +254,12 @@ def _power(x, y):
 
 @numba.njit(cache=True)
 def _cbrt(x):
-    """Real cube root [1] (odd), within 1 ulp: an exponent-split first guess and Newton's iteration."""
+    """Real cube root [1] (odd), within 1 ulp, without a division in the iteration.
+
+    |x| = M 2**(3q) with M in [1, 8); a quadratic first guess of M**(-1/3) (within 0.3 %), two Newton
+    steps of the inverse cube root ``y += y (1 - M y**3) / 3``, then c = M y**2 cut to 17 significant
+    bits, so that c**3 and M - c**3 are exact, and (1 + d)**3 = M / c**3 = 1 + rho solved to third
+    order, d = rho/3 - rho**2/9 + 5 rho**3/81."""
     if x == 0.0 or x != x or x == math.inf or x == -math.inf:
         return x
     a = abs(x)
@@ -255,18 +271,17 @@ def _cbrt(x):
     e += int((b >> np.int64(52)) & np.int64(0x7FF)) - 1023
     m = _from_bits((b & np.int64(0x000FFFFFFFFFFFFF)) | np.int64(0x3FF0000000000000))  # [1, 2)
     q = e // 3
-    m = m * _pow2(e - 3 * q)  # [1, 8): a = m 2**(3q)
-    y = _CBRT_G[0] + m * (_CBRT_G[1] + m * _CBRT_G[2])  # first guess of m**(1/3), within 3 %
-    for _ in range(3):  # Newton: the relative error squares each step (3e-2 -> 1e-3 -> 1e-6 -> 1e-12)
-        y = y - (y * y * y - m) / (3.0 * y * y)
-    # y cut to 17 significant bits makes y**3 exact (51 bits) and m - y**3 exact (Sterbenz); then
-    # (1 + d)**3 = m / y**3 = 1 + rho gives d = rho/3 - rho**2/9 + 5 rho**3/81 (|rho| < 2**-15)
-    y = _from_bits(_bits(y) & np.int64(-68719476736))  # -2**36: clear the low 36 mantissa bits
-    y3 = y * y * y
-    rho = (m - y3) / y3
-    y = y + y * (rho * (1.0 / 3.0 - rho * (1.0 / 9.0 - rho * (5.0 / 81.0))))
-    y = y * _pow2(q)
-    return y if x > 0.0 else -y
+    r3 = e - 3 * q
+    mm = m * _pow2(r3)  # [1, 8): a = mm 2**(3q)
+    y = (_ICBRT_G[0] + m * (_ICBRT_G[1] + m * _ICBRT_G[2])) * _ICBRT_2[r3]
+    y = y + y * (1.0 - mm * (y * y * y)) * (1.0 / 3.0)
+    y = y + y * (1.0 - mm * (y * y * y)) * (1.0 / 3.0)
+    c = _from_bits(_bits(mm * (y * y)) & np.int64(-68719476736))  # -2**36: clear the low 36 mantissa bits
+    c3 = c * c * c
+    rho = (mm - c3) / c3
+    c = c + c * (rho * (1.0 / 3.0 - rho * (1.0 / 9.0 - rho * (5.0 / 81.0))))
+    c = c * _pow2(q)
+    return c if x > 0.0 else -c
 
 
 # ------------------------------------------------------------------ trigonometry
@@ -497,87 +512,132 @@ def tanh32(x):
 
 # ------------------------------------------------------------------ the ufuncs (Python, arrays)
 @numba.vectorize(["float64(float64)"], cache=True)
-def exp(x):
+def _exp_ufunc(x):
     """e**x, elementwise (:func:`_exp`)."""
     return _exp(x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def expm1(x):
+def _expm1_ufunc(x):
     """e**x - 1, elementwise (:func:`_expm1`)."""
     return _expm1(x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def log(x):
+def _log_ufunc(x):
     """Natural logarithm, elementwise (:func:`_log`)."""
     return _log(x)
 
 
 @numba.vectorize(["float64(float64, float64)"], cache=True)
-def power(x, y):
+def _power_ufunc(x, y):
     """x**y for x >= 0, elementwise (:func:`_power`; integer powers are better written as products)."""
     return _power(x, y)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def cbrt(x):
+def _cbrt_ufunc(x):
     """Real cube root, elementwise (:func:`_cbrt`)."""
     return _cbrt(x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def sin(x):
+def _sin_ufunc(x):
     """Sine of radians, elementwise (:func:`_sin`)."""
     return _sin(x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def cos(x):
+def _cos_ufunc(x):
     """Cosine of radians, elementwise (:func:`_cos`)."""
     return _cos(x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def tan(x):
+def _tan_ufunc(x):
     """Tangent of radians, elementwise (:func:`_tan`)."""
     return _tan(x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def arctan(x):
+def _arctan_ufunc(x):
     """Inverse tangent [rad], elementwise (:func:`_arctan`)."""
     return _arctan(x)
 
 
 @numba.vectorize(["float64(float64, float64)"], cache=True)
-def arctan2(y, x):
+def _arctan2_ufunc(y, x):
     """The angle of (x, y) [rad], elementwise (:func:`_arctan2`)."""
     return _arctan2(y, x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def arcsin(x):
+def _arcsin_ufunc(x):
     """Inverse sine [rad], elementwise (:func:`_arcsin`)."""
     return _arcsin(x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def arccos(x):
+def _arccos_ufunc(x):
     """Inverse cosine [rad], elementwise (:func:`_arccos`)."""
     return _arccos(x)
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
-def tanh(x):
+def _tanh_ufunc(x):
     """Hyperbolic tangent, elementwise (:func:`_tanh`)."""
     return _tanh(x)
 
 
 @numba.vectorize(["float32(float32)"], cache=True)
-def tanh_f32(x):
+def _tanh_f32_ufunc(x):
     """:func:`tanh32` elementwise on float32 arrays."""
     return tanh32(x)
+
+
+
+
+def _public(name, scalar, ufunc, nargs, doc):
+    """The public function ``name``: the ufunc from Python (scalars and arrays), and in compiled code the
+    scalar kernel inlined for scalar arguments (a ufunc called there is not inlined) or the ufunc."""
+    if nargs == 1:
+        def f(x):
+            return ufunc(x)
+
+        @overload(f)
+        def _ov(x):
+            if isinstance(x, (types.Number, types.Boolean)):
+                return lambda x: scalar(x)
+            return lambda x: ufunc(x)
+    else:
+        def f(x, y):
+            return ufunc(x, y)
+
+        @overload(f)
+        def _ov(x, y):
+            if isinstance(x, (types.Number, types.Boolean)) and isinstance(y, (types.Number, types.Boolean)):
+                return lambda x, y: scalar(x, y)
+            return lambda x, y: ufunc(x, y)
+    f.__name__ = f.__qualname__ = name
+    f.__doc__ = doc
+    f.ufunc = ufunc
+    return f
+
+
+exp = _public("exp", _exp, _exp_ufunc, 1, """e**x, elementwise (:func:`_exp`).""")
+expm1 = _public("expm1", _expm1, _expm1_ufunc, 1, """e**x - 1, elementwise (:func:`_expm1`).""")
+log = _public("log", _log, _log_ufunc, 1, """Natural logarithm, elementwise (:func:`_log`).""")
+power = _public("power", _power, _power_ufunc, 2, """x**y for x >= 0, elementwise (:func:`_power`; integer powers: products)""")
+cbrt = _public("cbrt", _cbrt, _cbrt_ufunc, 1, """Real cube root, elementwise (:func:`_cbrt`).""")
+sin = _public("sin", _sin, _sin_ufunc, 1, """Sine of radians, elementwise (:func:`_sin`).""")
+cos = _public("cos", _cos, _cos_ufunc, 1, """Cosine of radians, elementwise (:func:`_cos`).""")
+tan = _public("tan", _tan, _tan_ufunc, 1, """Tangent of radians, elementwise (:func:`_tan`).""")
+arctan = _public("arctan", _arctan, _arctan_ufunc, 1, """Inverse tangent [rad], elementwise (:func:`_arctan`).""")
+arctan2 = _public("arctan2", _arctan2, _arctan2_ufunc, 2, """The angle of (x, y) [rad], elementwise (:func:`_arctan2`).""")
+arcsin = _public("arcsin", _arcsin, _arcsin_ufunc, 1, """Inverse sine [rad], elementwise (:func:`_arcsin`).""")
+arccos = _public("arccos", _arccos, _arccos_ufunc, 1, """Inverse cosine [rad], elementwise (:func:`_arccos`).""")
+tanh = _public("tanh", _tanh, _tanh_ufunc, 1, """Hyperbolic tangent, elementwise (:func:`_tanh`).""")
+tanh_f32 = _public("tanh_f32", tanh32, _tanh_f32_ufunc, 1, """:func:`tanh32` elementwise on float32 arrays.""")
 
 
 def radians(deg):
@@ -596,8 +656,8 @@ def hypot(a, b):
     return np.sqrt(a * a + b * b)
 
 
-@numba.vectorize(["float64(float64, int64)"], cache=True)
-def ipow(a, n):
+@numba.njit(cache=True, inline="always")
+def _ipow(a, n):
     """a**n for an integer n >= 0 by repeated squaring (what numba compiles ``a ** n`` to, so compiled
     and numpy code agree; numpy's ``a ** n`` calls the C library's pow)."""
     r = 1.0
@@ -607,3 +667,11 @@ def ipow(a, n):
         n >>= 1
         a *= a
     return r
+
+
+@numba.vectorize(["float64(float64, int64)"], cache=True)
+def _ipow_ufunc(a, n):
+    return _ipow(a, n)
+
+
+ipow = _public("ipow", _ipow, _ipow_ufunc, 2, _ipow.__doc__)
