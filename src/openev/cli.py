@@ -66,6 +66,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_verify(args: argparse.Namespace) -> int:
+    import secrets
+
+    from .experiments import verify
+
+    seed = int(args.sample_seed) if args.sample_seed is not None else secrets.randbelow(2**31)
+    sample = verify.draw_sample(seed, args.budget)
+    print(f"openev verify: re-running {len(sample)} committed runs (draw seed {seed}, budget {args.budget:g} s)", flush=True)
+    worst, where = verify.rerun(sample, progress=lambda i, n, r: print(
+        f"  [{i}/{n}] {r.experiment}/{r.scenario}/{r.controller}/{r.model or '-'}/{r.variant}/seed {r.seed}", flush=True))
+    ok = worst <= verify.TOLERANCE
+    print(f"openev verify: max relative difference {worst:.1e}" + (f" ({where})" if worst > 0 else "")
+          + (" -- every KPI as committed" if ok else f" -- above {verify.TOLERANCE:g}: NOT as committed"))
+    return 0 if ok else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="openev", description="OpenEV-ThermoSciML, a benchmark for battery-electric vehicle thermal management.",
@@ -114,6 +130,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--decision-timeout", type=float, default=None, metavar="S",
                    help="fail a run whose controller takes longer than S seconds for one decision")
     p.set_defaults(func=_cmd_evaluate)
+    p = sub.add_parser("verify", help="re-run committed runs from scratch and compare every KPI with results/runs")
+    p.add_argument("--sample-seed", type=int, default=None, help="repeat a draw (default: a fresh one, printed)")
+    p.add_argument("--budget", type=float, default=120.0, metavar="S",
+                   help="estimated seconds of runs to draw beyond one run of every experiment and controller")
+    p.set_defaults(func=_cmd_verify)
     p = sub.add_parser("params", help="print the parameter table")
     p.set_defaults(func=_cmd_params)
     args = parser.parse_args(argv)

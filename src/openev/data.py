@@ -95,6 +95,12 @@ def load_cycle(name: str) -> pd.DataFrame:
     key = name.lower()
     if key not in CYCLES:
         raise ValueError(f"unknown drive cycle {name!r}; choose one of {CYCLES}")
+    return _bundled_cycle(key).copy()
+
+
+@lru_cache(maxsize=None)
+def _bundled_cycle(key: str) -> pd.DataFrame:
+    """A bundled EPA cycle, read and checked against its sha256 once per process (:func:`load_cycle`)."""
     path = manifest.verified_path(f"cycle/{key}")
     raw = pd.read_csv(path)
     if key == "sc03":

@@ -22,8 +22,9 @@ from . import metrics, plant
 from .control.forecast import Forecaster
 from .params import PlantParams
 from .physics import battery, comfort
+from .physics.kernel import compiled_params
 from .scenarios import Scenario
-from .vocabulary import CONTROL_DT_S, DISTURBANCES, FLOW_COLUMNS, INPUTS, N_U, N_X, STATES, Observation
+from .vocabulary import CONTROL_DT_S, DISTURBANCES, DT_S, FLOW_COLUMNS, INPUTS, N_U, N_X, STATES, Observation
 
 
 def run_episode(scenario: Scenario, controller, seed: int, *, plant_model=None,
@@ -76,6 +77,8 @@ def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, p
 
     loops = [EpisodeLoop(scenario, controllers[i], seeds[i], pick(plant_models, i), pick(params, i), forecaster_of(i),
                          pick(controller_params, i)) for i in range(n)]
+    if int(round(control_dt_s)) == CONTROL_DT_S and all(_compiled_trip_applies(lp) for lp in loops):
+        return [lp.run_compiled() for lp in loops]
     cls = type(controllers[0])
     batch = getattr(cls, "act_batch", None) if n > 1 and all(type(c) is cls for c in controllers) else None
     k_ctrl = int(round(control_dt_s))
@@ -89,6 +92,14 @@ def run_episodes(scenario: Scenario, controllers, seeds, *, plant_models=None, p
         for lp, u in zip(live, us):
             lp.advance(k0, min(k0 + k_ctrl, lp.n_steps), u)
     return [lp.finish() for lp in loops]
+
+
+def _compiled_trip_applies(lp: "EpisodeLoop") -> bool:
+    """Whether an episode is the production rule-based controller (its own class, not a subclass) on the
+    Python plant with no preview: then it runs as one compiled loop (:meth:`EpisodeLoop.run_compiled`)."""
+    from .control.rule_based import RuleBased
+
+    return (type(lp.controller) is RuleBased and type(lp.plant_model) is plant.PythonPlant and lp.forecaster is None)
 
 
 class EpisodeLoop:
@@ -138,6 +149,30 @@ class EpisodeLoop:
         self.x = traj[-1]
         self.u_prev = u
 
+    def run_compiled(self) -> tuple[pd.DataFrame, dict[str, float]]:
+        """The whole episode of the production rule-based controller on the Python plant in one compiled
+        loop (:func:`openev.control.rule_based.trip`: the same operations as :meth:`observe`,
+        ``act`` and :meth:`advance`, without Python between the steps)."""
+        from .control import rule_based as rb
+
+        ctrl, pl = self.controller, self.plant_model
+        out = np.empty((self.n_steps + 1, len(plant.FLOW_NAMES)))
+        code, k0 = rb.trip(ctrl.state, ctrl._rec[0], self.x.copy(), np.ascontiguousarray(self.d_all),
+                           float(self.scenario.t_set_K), float(self.scenario.met), float(self.scenario.clo),
+                           compiled_params(self.controller_params)[0], compiled_params(pl.params)[0], float(DT_S),
+                           plant._X_LO, plant._X_HI, plant._D_LO, plant._D_HI, self.xs, self.us, out)
+        if code == rb.TRIP_BAD_COMMAND:  # the messages of the step-by-step loop
+            raise ValueError(f"controller {getattr(ctrl, 'name', ctrl)!r} returned {self.us[k0]} at t = {k0} s: "
+                             "commands must be finite and in [0, 1]")
+        if code == rb.TRIP_OUTSIDE:
+            plant.validate(self.xs[k0], self.us[k0], self.d_all[k0])
+        if code != rb.TRIP_OK:
+            raise FloatingPointError("plant state became non-finite")
+        for c, j in zip(FLOW_COLUMNS, plant._FLOW_INDEX):
+            self.rec[c][:] = out[:, j]
+        pl.x = self.xs[-1:].copy()
+        return self.finish()
+
     def finish(self) -> tuple[pd.DataFrame, dict[str, float]]:
         us, rec = self.us, self.rec
         us[-1] = us[-2]
@@ -151,25 +186,24 @@ class EpisodeLoop:
 
 def episode_frame(dist: pd.DataFrame, xs, us, rec, scenario: Scenario, params: PlantParams) -> pd.DataFrame:
     """Assemble the tidy per-step frame, with PMV/PPD and aging severity computed in one batch."""
-    frame = pd.DataFrame({"time_s": dist["time_s"].to_numpy()})
+    cols = {"time_s": dist["time_s"].to_numpy()}
     for j, name in enumerate(STATES):
-        frame[name] = xs[:, j]
+        cols[name] = xs[:, j]
     obs = plant.observe(xs, params)
-    frame["t_batt_K"] = obs[:, 1]
-    frame["grad_K"] = xs[:, 1] - xs[:, 2]
+    cols["t_batt_K"] = obs[:, 1]
+    cols["grad_K"] = xs[:, 1] - xs[:, 2]
     for j, name in enumerate(INPUTS):
-        frame[name] = us[:, j]
+        cols[name] = us[:, j]
     for name in DISTURBANCES:
-        frame[name] = dist[name].to_numpy()
-    frame["speed_m_s"] = dist["speed_m_s"].to_numpy()
-    for c, v in rec.items():
-        frame[c] = v
+        cols[name] = dist[name].to_numpy()
+    cols["speed_m_s"] = dist["speed_m_s"].to_numpy()
+    cols |= rec
     d = dist[list(DISTURBANCES)].to_numpy()
     rh = plant.relative_humidity_pct(xs, d)
     t_rad, v_air = comfort.cabin_comfort_inputs(xs[:, 4], xs[:, 6], us[:, 1], params.comfort)
     pmv, ppd = comfort.pmv_ppd(xs[:, 3], t_rad, v_air, rh, scenario.met, scenario.clo)
-    frame["pmv"], frame["ppd"], frame["rh_pct"] = pmv, ppd, rh
-    frame["fog_margin_K"] = plant.fog_margin_K(xs, us, d, params)
-    frame["severity"] = battery.aging_severity(xs[:, 1], rec["i_A"] / params.battery.capacity_Ah, params.battery)
-    frame["t_set_K"] = scenario.t_set_K
-    return frame
+    cols["pmv"], cols["ppd"], cols["rh_pct"] = pmv, ppd, rh
+    cols["fog_margin_K"] = plant.fog_margin_K(xs, us, d, params)
+    cols["severity"] = battery.aging_severity(xs[:, 1], rec["i_A"] / params.battery.capacity_Ah, params.battery)
+    cols["t_set_K"] = np.full(len(xs), scenario.t_set_K)
+    return pd.DataFrame(cols)

@@ -298,13 +298,10 @@ def exterior_base(weather, n: int, heading_deg, body_params: BodyParams) -> dict
     headings = HEADINGS_DEG if heading_deg is None else (float(heading_deg),)
     t = np.arange(n, dtype=float)
     if isinstance(weather, FixedWeather):  # a test cell: lamps overhead, walls at the cell's temperature
-        zen = np.zeros(n)
-        q_glaz, q_body = body.solar_gains_W(zen, np.full(n, 180.0), np.full(n, weather.i_sol_W_m2),
-                                            np.full(n, weather.i_sol_W_m2), np.zeros(n), body_params,
-                                            body_params.tau_glazing, headings)
+        q_glaz, q_body = _lamp_gains_per_W_m2(headings, body_params)
         return {"t_amb_K": np.full(n, weather.t_amb_K), "i_sol_W_m2": np.full(n, weather.i_sol_W_m2),
-                "t_sky_K": np.full(n, weather.t_amb_K), "wind_m_s": np.zeros(n), "q_glaz_W": q_glaz,
-                "q_body_W": q_body}
+                "t_sky_K": np.full(n, weather.t_amb_K), "wind_m_s": np.zeros(n),
+                "q_glaz_W": np.full(n, q_glaz * weather.i_sol_W_m2), "q_body_W": np.full(n, q_body * weather.i_sol_W_m2)}
     w = data.weather_window(weather.site, weather.month, weather.day, weather.start_hour, float(n - 1))
     site = data.epw_site(weather.site)
     coarse = np.arange(0.0, n - 1 + SOLAR_DT_S, SOLAR_DT_S)
@@ -319,6 +316,16 @@ def exterior_base(weather, n: int, heading_deg, body_params: BodyParams) -> dict
     return {"t_amb_K": w["t_amb_K"].to_numpy(), "i_sol_W_m2": w["i_sol_W_m2"].to_numpy(),
             "t_sky_K": exterior.sky_temperature_K(w["ir_horiz_W_m2"].to_numpy()), "wind_m_s": w["wind_m_s"].to_numpy(),
             "q_glaz_W": np.interp(t, coarse, q_glaz), "q_body_W": np.interp(t, coarse, q_body)}
+
+
+@lru_cache(maxsize=16)
+def _lamp_gains_per_W_m2(headings, body_params: BodyParams) -> tuple[float, float]:
+    """A test cell's sun per W/m2 of its lamps, straight overhead (no diffuse light): what the glazing
+    transmits and what reaches the opaque body [W per W/m2].  Linear in the lamps' irradiance."""
+    one = np.ones(1)
+    q_glaz, q_body = body.solar_gains_W(0.0 * one, 180.0 * one, one, one, 0.0 * one, body_params,
+                                        body_params.tau_glazing, headings)
+    return float(q_glaz[0]), float(q_body[0])
 
 
 @lru_cache(maxsize=64)

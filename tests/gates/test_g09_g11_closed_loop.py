@@ -8,12 +8,12 @@ re-runs a freshly drawn sample from scratch against the committed numbers."""
 import os
 import secrets
 
-import numpy as np
 import pandas as pd
 import pytest
 
-from openev import derived, metrics
+from openev import derived
 from openev import experiments as ex
+from openev.experiments import verify
 
 CLAIM9 = "shielded Sci-ML MPC beats the tuned rule-based baseline in all 30 scenario x metric means (Python plant)"
 CLAIM10 = "all 30 comparisons: Holm-corrected Wilcoxon p < 0.01 and rank-biserial = 1.0 (15 seeds)"
@@ -95,39 +95,11 @@ def test_g13_shielded_mpc_never_violates_a_hard_limit(gate):
 
 
 RERUN_BUDGET_S = float(os.environ.get("OPENEV_RERUN_BUDGET_S", "120"))
-# measured on 2 cores (MPC: Sci-ML, one run at a time)
-COST_S_PER_SIMULATED_S = {"rule_based": 0.9e-3, "rule_based_tuned": 0.9e-3, "mpc": 2.5e-3}
 
 
 def sample_seed() -> int:
     """The seed of the re-run draw: ``$OPENEV_RERUN_SEED`` if set, else a fresh one for every invocation."""
     return int(os.environ.get("OPENEV_RERUN_SEED", secrets.randbelow(2**31)))
-
-
-def draw_sample(seed: int, budget_s: float = RERUN_BUDGET_S) -> list:
-    """Runs to re-run: one of each controller of every experiment, then more at random while the budget lasts.
-
-    The estimated cost of a run is its simulated duration times :data:`COST_S_PER_SIMULATED_S`.
-    """
-    rng = np.random.default_rng(seed)
-    cost = lambda r: COST_S_PER_SIMULATED_S[r.controller] * ex.runner._duration(r.scenario)  # noqa: E731
-    # the oracle's runs are the slowest, the state-estimated ones are not decided in lock-step
-    pool = [r for e in ex.EXPERIMENTS for r in ex.plan(e) if r.model != "oracle" and r.variant != "mpc:estimated"]
-    order = [pool[i] for i in rng.permutation(len(pool))]
-    sample, spent = [], 0.0
-    for e in ex.EXPERIMENTS:
-        for c in ex.CONTROLLERS:
-            first = next((r for r in order if r.experiment == e and r.controller == c), None)
-            if first is not None:
-                sample.append(first)
-                spent += cost(first)
-    for r in order:
-        if spent >= budget_s:
-            break
-        if r not in sample and spent + cost(r) <= budget_s:
-            sample.append(r)
-            spent += cost(r)
-    return sample
 
 
 def test_g13_sampled_runs_reproduce_exactly(gate):
@@ -138,26 +110,14 @@ def test_g13_sampled_runs_reproduce_exactly(gate):
     """
     seed = sample_seed()
     print(f"G13 re-run sample: OPENEV_RERUN_SEED={seed}")
-    sample = draw_sample(seed)
-    committed_runs = {e: ex.load(e) for e in ex.EXPERIMENTS}
-    worst, where = 0.0, ""
-    for run in sample:
-        fresh = ex.execute(run)
-        df = committed_runs[run.experiment]
-        row = df[(df.scenario == run.scenario) & (df.controller == run.controller) & (df.model == run.model)
-                 & (df.variant == run.variant) & (df.seed == run.seed)]
-        assert len(row) == 1, run
-        for m in metrics.ALL_METRICS:
-            committed = float(row[m].iloc[0])
-            rel = abs(fresh[m] - committed) / max(abs(committed), 1e-300) if fresh[m] != committed else 0.0
-            if rel > worst:
-                worst, where = rel, f"{run.experiment}/{run.scenario}/{run.controller}/{run.variant}/seed {run.seed} {m}"
+    sample = verify.draw_sample(seed, RERUN_BUDGET_S)
+    worst, where = verify.rerun(sample)
     n_exp = len({r.experiment for r in sample})
     n_mpc = sum(r.controller == "mpc" for r in sample)
     # the committed CSV keeps 10 significant digits
-    passed = worst <= 1e-9 and n_exp == len(ex.EXPERIMENTS)
+    passed = worst <= verify.TOLERANCE and n_exp == len(ex.EXPERIMENTS)
     print(f"G13 re-run sample: seed {seed}, {len(sample)} runs ({n_mpc} MPC, {len(sample) - n_mpc} rule-based; "
-          f"{n_exp} experiments), max relative difference {worst:.1e}" + (f" ({where})" if worst > 1e-9 else ""))
+          f"{n_exp} experiments), max relative difference {worst:.1e}" + (f" ({where})" if worst > verify.TOLERANCE else ""))
     # the committed gate table stays the same from draw to draw: the draw's details go to the log above
     ok = gate("G13", "re-run of a sample drawn afresh (every experiment, both controllers) vs committed results/runs",
               CLAIM13, "every sampled run within 1e-9 relative on every KPI" if passed else
