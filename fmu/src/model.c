@@ -82,11 +82,13 @@ static double em_scale(double y, int k) {
 }
 static double em_expm1_small(double r) {
     const double *c = EM_INV_FACT;
-    return r + r * r * (c[2] + r * (c[3] + r * (c[4] + r * (c[5] + r * c[6]))));
+    const double r2 = r * r;
+    return r + r2 * ((c[2] + r * c[3]) + r2 * ((c[4] + r * c[5]) + r2 * c[6]));
 }
 static void em_reduce_exp(double x, int *k, int *j, double *r) {
-    const double kk = floor(x * EM_INV_LN2_N + 0.5);
-    const int64_t ki = (int64_t)kk;
+    const double z = x * EM_INV_LN2_N + EM_ROUND_SHIFT;
+    const double kk = z - EM_ROUND_SHIFT;
+    const int64_t ki = em_bits(z) - em_bits(EM_ROUND_SHIFT);
     *r = (x - kk * EM_LN2_N_HI) - kk * EM_LN2_N_LO;
     *k = (int)(ki >> 6);
     *j = (int)(ki & (EM_EXP_N - 1));
@@ -121,7 +123,8 @@ static double em_log_normal(double x) {
     const int64_t j = (int64_t)(m * EM_LOG_N + 0.5);
     const double f = m - (double)j * (1.0 / EM_LOG_N);
     const double u = f * EM_LOG_INV_F[j];
-    const double q = u - u * u * (0.5 - u * (1.0 / 3.0 - u * (0.25 - u * (0.2 - u * (1.0 / 6.0 - u * (1.0 / 7.0))))));
+    const double u2 = u * u;
+    const double q = u - u2 * (((0.5 - u * (1.0 / 3.0)) + u2 * (0.25 - u * 0.2)) + (u2 * u2) * (1.0 / 6.0 - u * (1.0 / 7.0)));
     const double de = (double)e;
     return (de * EM_LN2_HI + EM_LOG_F_HI[j]) + (q + (de * EM_LN2_LO + EM_LOG_F_LO[j]));
 }

@@ -162,15 +162,22 @@ del _r, _j, _lf
 def _expm1_small(r):
     """exp(r) - 1 for |r| <= ln(2)/128: Taylor to degree 6 (truncation < 3e-20)."""
     c = _INV_FACT
-    return r + r * r * (c[2] + r * (c[3] + r * (c[4] + r * (c[5] + r * c[6]))))
+    r2 = r * r  # Estrin's scheme: e^r - 1 = r + r^2 (c2 + c3 r + r^2 (c4 + c5 r + c6 r^2))
+    return r + r2 * ((c[2] + r * c[3]) + r2 * ((c[4] + r * c[5]) + r2 * c[6]))
+
+
+ROUND_SHIFT = 6755399441055744.0  # 1.5 * 2**52: y + SHIFT - SHIFT rounds y to the nearest integer (|y| < 2**51)
 
 
 @numba.njit(cache=True, inline="always")
 def _reduce_exp(x):
-    """x = (64 k + j) ln(2)/64 + r with 0 <= j < 64 and |r| <= ln(2)/128: returns (k, j, r)."""
-    kk = math.floor(x * INV_LN2_N + 0.5)
+    """x = (64 k + j) ln(2)/64 + r with 0 <= j < 64 and |r| <= ln(2)/128 (+ an ulp): returns (k, j, r).
+    The nearest integer to x 64/ln(2) by adding and subtracting 1.5 * 2**52, which also leaves it in
+    the low bits of the sum (no conversion or rounding call)."""
+    z = x * INV_LN2_N + ROUND_SHIFT
+    kk = z - ROUND_SHIFT
+    ki = _bits(z) - _bits(ROUND_SHIFT)
     r = (x - kk * LN2_N_HI) - kk * LN2_N_LO
-    ki = np.int64(kk)
     return int(ki >> np.int64(6)), int(ki & np.int64(EXP_N - 1)), r
 
 
@@ -222,7 +229,9 @@ def _log_normal(x):
     j = np.int64(m * LOG_N + 0.5)
     f = m - np.float64(j) * (1.0 / LOG_N)  # exact (Sterbenz)
     u = f * LOG_INV_F[j]
-    q = u - u * u * (0.5 - u * (1.0 / 3.0 - u * (0.25 - u * (0.2 - u * (1.0 / 6.0 - u * (1.0 / 7.0))))))
+    u2 = u * u  # Estrin's scheme (a shorter dependency chain than Horner's): ln(1 + u) = u - u^2 p(u)
+    p = ((0.5 - u * (1.0 / 3.0)) + u2 * (0.25 - u * 0.2)) + (u2 * u2) * (1.0 / 6.0 - u * (1.0 / 7.0))
+    q = u - u2 * p
     de = np.float64(e)
     return (de * LN2_HI + LOG_F_HI[j]) + (q + (de * LN2_LO + LOG_F_LO[j]))
 

@@ -14,6 +14,7 @@ import pandas as pd
 
 from . import experiments as ex
 from . import paths
+from .experiments.cache import atomic_write, read_frame
 from .units import S_PER_H, k_to_c
 
 # the quantities of the mechanism table: column -> reader label (with unit)
@@ -26,17 +27,17 @@ LABELS = {"t_air_C": "cabin air after pull-down [$^\\circ$C]", "pmv_mean": "mean
 
 def trajectory(run: ex.Run, committed: pd.DataFrame | None = None) -> pd.DataFrame:
     """The 1 s frame of ``run``: from the cache if there, else re-run (its energy checked against ``committed``)."""
-    path = paths.cache() / "trajectories" / f"{run.key()}.csv.gz"
+    path = paths.cache() / "trajectories" / f"{run.key()}.npz"
     if path.is_file():
-        return pd.read_csv(path)
-    tmp = paths.cache() / "trajectories"
-    res = ex.execute(run, trajectory_dir=tmp)
+        return read_frame(path)
+    res, frame = ex.runner._run_batch([run])[0]
+    atomic_write(path, frame, kind="frame")
     if committed is not None:
         row = committed[(committed.scenario == run.scenario) & (committed.controller == run.controller)
                         & (committed.model == run.model) & (committed.variant == run.variant) & (committed.seed == run.seed)]
         if len(row) != 1 or abs(res["energy_kWh"] / float(row.energy_kWh.iloc[0]) - 1.0) > 1e-9:
             raise RuntimeError(f"re-run of {run} does not reproduce its committed energy")
-    return pd.read_csv(path)
+    return frame
 
 
 def summary(frame: pd.DataFrame, pulldown_s: float) -> dict[str, float]:

@@ -128,7 +128,9 @@ def test_a_dask_cluster_gives_byte_identical_runs_and_the_client_writes_the_cach
     pytest.importorskip("distributed")
     from distributed import LocalCluster
 
-    runs = [ex.Run("test", "C", "rule_based", "", "nominal", s) for s in (0, 1, 2)]
+    # two runs whose frame the mechanism table reads (main, seeds 0-4) and one whose frame nothing reads
+    runs = [ex.Run("main", "C", "rule_based", "", "nominal", s) for s in (0, 1)]
+    runs.append(ex.Run("test", "C", "rule_based", "", "nominal", 2))
     metrics_cols = list(metrics.ALL_METRICS) + ["shield_pct", "key"]
     monkeypatch.setenv("OPENEV_CACHE", str(tmp_path / "local"))
     local = ex.run_all(runs, jobs=1, progress=False)
@@ -138,7 +140,15 @@ def test_a_dask_cluster_gives_byte_identical_runs_and_the_client_writes_the_cach
     for c in metrics_cols:
         assert local[c].tolist() == remote[c].tolist(), c
     assert len(list((tmp_path / "dask" / "runs").glob("*.json"))) == 3
-    assert len(list((tmp_path / "dask" / "trajectories").glob("*.csv.gz"))) == 3
+    assert len(list((tmp_path / "dask" / "trajectories").glob("*.npz"))) == 2
+    # a worker whose code differs from the client's (here: the client claims other code) refuses its task
+    real = ex.runner.task_inputs()
+    monkeypatch.setattr(ex.runner, "task_inputs", lambda: real | {"code": "0" * 64})
+    monkeypatch.setenv("OPENEV_CACHE", str(tmp_path / "mismatch"))
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with pytest.raises(ex.runner.WorkerMismatch, match=r"refuses the task: its code [0-9a-f]{12} \(client 000000000000\)"):
+            ex.run_all(runs[:1], progress=False, backend="dask", scheduler=cluster.scheduler_address)
+    assert not (tmp_path / "mismatch" / "runs").exists() or not list((tmp_path / "mismatch" / "runs").glob("*.json"))
     with pytest.raises(ValueError, match="backend"):
         ex.run_all(runs, backend="ray")
     with pytest.raises(ValueError, match="scheduler"):

@@ -12,6 +12,9 @@ import warnings
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 from .. import paths
 
 PACKAGE = paths.ROOT / "src" / "openev"
@@ -126,19 +129,29 @@ def code_version(fmu: bool = False) -> str:
 
 
 def atomic_write(path: Path, obj, kind: str = "json") -> None:
-    """Write ``obj`` (JSON, or a frame as gzipped CSV) to a temporary file and rename it into place."""
+    """Write ``obj`` to a temporary file and rename it into place: ``kind`` "json", "frame" (a frame in
+    numpy's ``.npz``, every column bit-exact, :func:`read_frame`) or "csv" (a frame as gzipped CSV, for people)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
     os.close(fd)
     try:
         if kind == "json":
             Path(tmp).write_text(json.dumps(obj, sort_keys=True))
+        elif kind == "frame":
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **{c: obj[c].to_numpy() for c in obj.columns})
         else:
             obj.to_csv(tmp, index=False, compression="gzip", float_format="%.9g")
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def read_frame(path: Path) -> pd.DataFrame:
+    """A frame written by :func:`atomic_write` with ``kind="frame"``, its columns in their order."""
+    with np.load(path) as f:
+        return pd.DataFrame({c: f[c] for c in f.files})
 
 
 def cache_dir() -> Path:

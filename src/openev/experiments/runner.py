@@ -28,12 +28,13 @@ import pandas as pd
 from .. import control, episode, fmu, metrics, models, paths, scenarios
 from ..params import PlantParams
 from . import baseline, freeze
-from .cache import atomic_write, cache_dir, cached, run_inputs, store
+from .cache import atomic_write, cache_dir, cached, input_digests, run_inputs, store
 from .plan import (
     CONTROLLERS,
     DESIGN_STEPS,
     EVALUATION,
     FMU_EXPERIMENT,
+    PARETO_SEEDS,
     Run,
     controller_variant,
     mpc_variant,
@@ -118,8 +119,15 @@ def execute_batch(runs: list[Run], trajectory_dir: Path | None = None) -> list[d
     for result, frame in _run_batch(runs):
         out.append(result)
         if trajectory_dir is not None:
-            atomic_write(Path(trajectory_dir) / f"{result['key']}.csv.gz", frame, kind="frame")
+            atomic_write(Path(trajectory_dir) / f"{result['key']}.csv.gz", frame, kind="csv")
     return out
+
+
+def keeps_frame(run: Run) -> bool:
+    """Whether the run engine keeps a run's 1 s frame in the cache (``.cache/trajectories/<key>.npz``): the
+    frames something reads, the main runs on the seeds of the mechanism table (:mod:`openev.mechanism`).
+    Every other frame is dropped in the worker (a frame is ~1 MB; its KPIs are what the cache keeps)."""
+    return run.experiment == "main" and run.seed in PARETO_SEEDS
 
 
 MAX_BATCH = 16  # MPC runs decided together (larger batches gain little and balance the workers worse)
@@ -198,16 +206,45 @@ def _end_with_parent(parent_pid: int, poll_s: float = 2.0) -> None:
     _WATCHDOG.append(t)
 
 
-def _execute_task(runs: list[Run], parent_pid: int | None = None) -> list[tuple[dict, pd.DataFrame]]:
+def task_inputs() -> dict[str, str]:
+    """What a worker's results depend on besides the runs themselves: the sha256 of the code the runs
+    execute, the data manifest, the lock, the trained models, the FMU's sources and the frozen design
+    (:func:`openev.experiments.cache.input_digests`).  The client sends its own with every task."""
+    f = freeze.FREEZE_PATH
+    return input_digests() | {"design_freeze": hashlib.sha256(f.read_bytes()).hexdigest() if f.is_file() else "missing"}
+
+
+class WorkerMismatch(RuntimeError):
+    """A worker's code or inputs differ from the client's: its results would be another computation's."""
+
+
+def _check_worker(expected: dict[str, str]) -> None:
+    mine = task_inputs()
+    differ = sorted(k for k in expected if mine.get(k) != expected[k])
+    if differ:
+        import socket
+
+        detail = ", ".join(f"{k} {str(mine.get(k))[:12]} (client {expected[k][:12]})" for k in differ)
+        raise WorkerMismatch(f"worker {socket.gethostname()} (pid {os.getpid()}) refuses the task: its {detail} "
+                             "differ from the client's; install the client's commit, environment.lock, data and "
+                             "results/models on every worker")
+
+
+def _execute_task(runs: list[Run], parent_pid: int | None = None,
+                  expected: dict[str, str] | None = None) -> list[tuple[dict, pd.DataFrame]]:
     """Worker task of every backend: run a batch with one BLAS/OpenMP thread and *return* the
     results and frames (the client writes the cache, so workers need no shared filesystem).
-    ``parent_pid`` is the sweep's process on a local backend (the worker ends when it dies)."""
+    ``parent_pid`` is the sweep's process on a local backend (the worker ends when it dies);
+    ``expected`` the client's :func:`task_inputs`: a worker whose own differ refuses the task
+    (:class:`WorkerMismatch`, naming what differs) instead of returning another computation's results."""
     from threadpoolctl import threadpool_limits
 
+    if expected is not None:
+        _check_worker(expected)
     if parent_pid is not None:
         _end_with_parent(parent_pid)
     with threadpool_limits(limits=1):
-        return _run_batch(runs)
+        return [(res, frame if keeps_frame(run) else None) for run, (res, frame) in zip(runs, _run_batch(runs))]
 
 
 def _store_batch(done: list[tuple[dict, pd.DataFrame]], root: Path) -> list[dict]:
@@ -215,7 +252,8 @@ def _store_batch(done: list[tuple[dict, pd.DataFrame]], root: Path) -> list[dict
     out = []
     for result, frame in done:
         run = Run(**{k: result[k] for k in Run.__dataclass_fields__})
-        atomic_write(Path(root) / "trajectories" / f"{result['key']}.csv.gz", frame, kind="frame")
+        if frame is not None:
+            atomic_write(Path(root) / "trajectories" / f"{result['key']}.npz", frame, kind="frame")
         store(run, result, root)
         out.append(result)
     return out
@@ -250,11 +288,12 @@ def _local_results(todo: list[Run], jobs: int):
     from joblib import Parallel, delayed, parallel_config
 
     with parallel_config(backend="loky", inner_max_num_threads=1):
+        expected = task_inputs()
         yield from Parallel(n_jobs=jobs, return_as="generator_unordered")(
-            delayed(_execute_task)(t, os.getpid()) for t in batches(todo))
+            delayed(_execute_task)(t, os.getpid(), expected) for t in batches(todo))
 
 
-def _dask_results(todo: list[Run], jobs: int, scheduler: str | None):
+def _dask_results(todo: list[Run], jobs: int, scheduler: str | None, workers: list):
     """Batch results from a Dask cluster at ``scheduler`` (a ``LocalCluster`` of ``jobs`` single-threaded
     workers when None), as they finish.  Workers import ``openev`` from their own environment."""
     try:
@@ -266,7 +305,9 @@ def _dask_results(todo: list[Run], jobs: int, scheduler: str | None):
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
     client = Client(cluster if cluster is not None else scheduler)
     try:
-        futures = [client.submit(_execute_task, t, None, pure=False) for t in batches(todo)]
+        workers[0] = len(client.scheduler_info().get("workers", {}))
+        expected = task_inputs()
+        futures = [client.submit(_execute_task, t, None, expected, pure=False) for t in batches(todo)]
         for fut in as_completed(futures):
             yield fut.result()
             fut.release()
@@ -302,6 +343,7 @@ def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True, bac
     if scheduler is not None and backend != "dask":
         raise ValueError("a scheduler address needs backend='dask'")
     jobs = resolve_jobs(jobs)
+    n_workers = [jobs]  # what did the work (a Dask cluster reports its own count)
     t0 = time.perf_counter()
     results = {r: cached(r, metrics.ALL_METRICS) for r in runs}
     todo = [r for r, v in results.items() if v is None]
@@ -313,7 +355,7 @@ def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True, bac
             bar = tqdm(total=len(runs), initial=len(runs) - len(todo), desc=f"{runs[0].experiment} runs",
                        unit="run", dynamic_ncols=True)
         root = paths.cache()
-        gen = _local_results(todo, jobs) if backend == "loky" else _dask_results(todo, jobs, scheduler)
+        gen = _local_results(todo, jobs) if backend == "loky" else _dask_results(todo, jobs, scheduler, n_workers)
         try:
             for done in gen:
                 for r in _store_batch(done, root):
@@ -331,7 +373,7 @@ def run_all(runs: list[Run], jobs: int | None = None, progress: bool = True, bac
             bar.close()
     if progress and runs:
         print(f"{runs[0].experiment}: {len(todo)} runs executed, {len(runs) - len(todo)} taken from the cache, "
-              f"in {time.perf_counter() - t0:.1f} s (backend {backend}, {jobs} workers)", file=sys.stderr)
+              f"in {time.perf_counter() - t0:.1f} s (backend {backend}, {n_workers[0]} workers)", file=sys.stderr)
     rows = [results[r] for r in runs]
     return pd.DataFrame(rows)
 

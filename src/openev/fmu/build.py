@@ -243,7 +243,7 @@ def elementary_tables() -> list[str]:
 
     hx = float.hex
     out = ["/* openev.elementary: the same bits on every machine (model.c's det_* functions) */"]
-    for name in ("LN2_HI", "LN2_LO", "LN2_N_HI", "LN2_N_LO", "INV_LN2_N", "SQRT2", "EXP_MAX", "EXP_MIN"):
+    for name in ("LN2_HI", "LN2_LO", "LN2_N_HI", "LN2_N_LO", "INV_LN2_N", "SQRT2", "EXP_MAX", "EXP_MIN", "ROUND_SHIFT"):
         out.append(f"#define EM_{name} {hx(float(getattr(em, name)))}")
     out.append(f"#define EM_EXP_N {em.EXP_N}")
     out.append(f"#define EM_LOG_N {em.LOG_N}")

@@ -37,7 +37,7 @@ def pmv_scalar(ta, tr, var, rh, met, clo):
     ``var`` [m/s], ``rh`` [%], activity ``met`` [met] and clothing ``clo`` [clo] (no external work).
 
     Returns NaN if Annex D's iteration has not converged after 150 steps."""
-    pa = rh * 10.0 * em.exp(16.6536 - 4030.183 / (ta + 235.0))  # water vapour pressure [Pa]
+    pa = rh * 10.0 * em._exp(16.6536 - 4030.183 / (ta + 235.0))  # water vapour pressure [Pa]
     icl = CLO_M2K_W * clo
     m = met * MET_W_M2
     mw = m  # no external work
@@ -70,14 +70,14 @@ def pmv_scalar(ta, tr, var, rh, met, clo):
             + 0.0014 * m * (34.0 - ta)                          # dry respiration
             + 3.96 * fcl * (xn2 * xn2 - tr4)                    # radiation
             + fcl * hc * (tcl - ta))                            # convection
-    return (0.303 * em.exp(-0.036 * m) + 0.028) * (mw - loss)
+    return (0.303 * em._exp(-0.036 * m) + 0.028) * (mw - loss)
 
 
 @numba.njit(cache=True)
 def ppd_scalar(pmv):
     """PPD [%] of a PMV (ISO 7730:2005, eq. 5)."""
     p2 = pmv * pmv
-    return 100.0 - 95.0 * em.exp(-0.03353 * (p2 * p2) - 0.2179 * p2)
+    return 100.0 - 95.0 * em._exp(-0.03353 * (p2 * p2) - 0.2179 * p2)
 
 
 @numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)

@@ -48,9 +48,9 @@ def ln_saturation_pressure(t):
     """ln p_ws [ln Pa] at ``t`` [K] (scalar): Hyland-Wexler over ice below the triple point, over liquid water above."""
     if t < ZERO_C_K:
         c1, c2, c3, c4, c5, c6, c7 = _ICE
-        return c1 / t + c2 + c3 * t + c4 * t ** 2 + c5 * t ** 3 + c6 * t ** 4 + c7 * em.log(t)
+        return c1 / t + c2 + c3 * t + c4 * t ** 2 + c5 * t ** 3 + c6 * t ** 4 + c7 * em._log(t)
     c8, c9, c10, c11, c12, c13 = _WATER
-    return c8 / t + c9 + c10 * t + c11 * t ** 2 + c12 * t ** 3 + c13 * em.log(t)
+    return c8 / t + c9 + c10 * t + c11 * t ** 2 + c12 * t ** 3 + c13 * em._log(t)
 
 
 @numba.njit(cache=True)
@@ -72,7 +72,7 @@ def humidity_ratio_scalar(p_w, p):
 @numba.njit(cache=True)
 def saturation_humidity_ratio_scalar(t, p):
     """(W_s, dW_s/dT) of saturated air at ``t`` [K] and total pressure ``p`` [Pa] (scalar)."""
-    p_ws = em.exp(ln_saturation_pressure(t))
+    p_ws = em._exp(ln_saturation_pressure(t))
     return (humidity_ratio_scalar(p_ws, p),
             EPS_WATER_AIR * p * p_ws * ln_saturation_pressure_slope(t) / (p - p_ws) ** 2)
 
@@ -81,7 +81,7 @@ def saturation_humidity_ratio_scalar(t, p):
 def dew_point_scalar(p_w, iterations):
     """Dew (or frost) point [K] of vapour pressure ``p_w`` [Pa] (scalar): Newton on ln p_ws from 280 K
     (monotonic and nearly linear in 1/T, so a handful of steps converge to machine precision)."""
-    target = em.log(p_w)
+    target = em._log(p_w)
     t = 280.0
     for _ in range(iterations):
         step = (ln_saturation_pressure(t) - target) / ln_saturation_pressure_slope(t)
@@ -94,13 +94,13 @@ def dew_point_scalar(p_w, iterations):
 @numba.vectorize(["float64(float64)"], cache=True)
 def saturation_pressure_Pa(t_K):
     """Saturation pressure of water vapour [Pa]: over ice below the triple point, over liquid water above."""
-    return em.exp(ln_saturation_pressure(t_K))
+    return em._exp(ln_saturation_pressure(t_K))
 
 
 @numba.vectorize(["float64(float64)"], cache=True)
 def saturation_pressure_slope_Pa_K(t_K):
     """Derivative of :func:`saturation_pressure_Pa` with respect to temperature [Pa/K] (analytic)."""
-    return em.exp(ln_saturation_pressure(t_K)) * ln_saturation_pressure_slope(t_K)
+    return em._exp(ln_saturation_pressure(t_K)) * ln_saturation_pressure_slope(t_K)
 
 
 @numba.vectorize(["float64(float64, float64)"], cache=True)
