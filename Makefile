@@ -88,9 +88,9 @@ bench: $(STAMP) data $(FMU)  ## benchmarks of the hot paths (plant step, MPC dec
 # last successful execution (stamps live in the cache, so a fresh clone reruns all).
 SRC       := $(wildcard src/openev/*.py src/openev/*/*.py)
 NB_STAMPS := .cache/stamps
-# the surrogate training (notebook 07) first: every closed-loop run waits for it, so with -j it
-# starts at once and the validation notebooks fill the other workers
-NOTEBOOKS := notebooks/07_surrogates.py $(filter-out notebooks/07_surrogates.py,$(sort $(wildcard notebooks/[0-9][0-9]_*.py)))
+# the trained surrogates are a design output (results/models, committed; `make design` trains them),
+# so the closed-loop runs start at once and the notebooks fill the other workers
+NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
 NB_DONE   := $(patsubst notebooks/%.py,$(NB_STAMPS)/%.done,$(NOTEBOOKS))
 
 $(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
@@ -99,12 +99,12 @@ $(NB_STAMPS)/%.done: notebooks/%.py $(SRC) data/MANIFEST.csv | $(STAMP)
 	@touch $@
 
 # closed-loop experiments: cached runs (.cache/runs) -> results/runs/<experiment>.csv; they
-# need the trained prediction models of notebook 07, and notebooks 09-11 read them
+# need the frozen prediction models (results/models), and notebooks 09-11 read them
 RUNS := results/runs/main.csv results/runs/pareto.csv results/runs/ablation.csv results/runs/sensitivity.csv results/runs/heldout.csv \
         results/runs/fmu.csv
 # (a stamp per experiment records that its CSV is up to date: openev leaves an unchanged CSV's
 # mtime alone, so notebooks 09-11 do not rerun, and the stamp keeps make from asking again)
-$(NB_STAMPS)/runs_%.done: $(NB_STAMPS)/07_surrogates.done $(SRC) results/design_freeze.json | $(STAMP)
+$(NB_STAMPS)/runs_%.done: results/models/MANIFEST.json $(SRC) results/design_freeze.json | $(STAMP)
 	$(VENV)/bin/openev reproduce $* $(RUN_BACKEND)
 	@touch $@
 results/runs/%.csv: $(NB_STAMPS)/runs_%.done ;
@@ -114,7 +114,7 @@ $(NB_STAMPS)/09_closed_loop.done: results/runs/main.csv results/runs/pareto.csv 
 $(NB_STAMPS)/10_ablation.done: results/runs/ablation.csv
 $(NB_STAMPS)/11_sensitivity.done: results/runs/sensitivity.csv
 # notebook 08 also reads the committed results/runs/design.csv and design_check.csv, which only `make design` rewrites
-$(NB_STAMPS)/08_controllers.done: $(NB_STAMPS)/07_surrogates.done
+$(NB_STAMPS)/07_surrogates.done: results/models/MANIFEST.json
 # the claims table reads every value file: it comes last
 $(NB_STAMPS)/13_claims.done: $(filter-out $(NB_STAMPS)/13_claims.done,$(NB_DONE)) paper/claims.csv
 # the fmu experiment steps the C plant
@@ -123,9 +123,10 @@ $(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv results/runs/fmu.csv
 
 experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
 
-design: $(NB_STAMPS)/07_surrogates.done | $(STAMP)  ## both designs on development seeds: the baseline's tuning (frozen in results/design_freeze.json), the MPC's steps and +-20 % check -> results/runs/{baseline_design,design,design_check}.csv
+design: $(STAMP) data  ## the design, on development data: train the surrogates (results/models), the baseline's tuning (frozen in results/design_freeze.json), the MPC's steps and +-20 % check -> results/runs/{baseline_design,design,design_check}.csv
+	$(VENV)/bin/openev train
 	$(VENV)/bin/openev reproduce baseline_design design design_check $(RUN_BACKEND)
-	rm -f $(NB_STAMPS)/08_controllers.done
+	rm -f $(NB_STAMPS)/07_surrogates.done $(NB_STAMPS)/08_controllers.done
 
 notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)
 

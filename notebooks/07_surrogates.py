@@ -13,11 +13,13 @@
 # Training data come from exciting the true plant (open-loop APRBS and randomised closed-loop
 # thermostats) in distribution (-25 to 32 degC, UDDS/HWFET); the test out of distribution is
 # hotter (36-45 degC, strong sun) with the aggressive US06 cycle. Every model is scored on
-# 40-step (400 s) open-loop rollouts.  Trained weights: `results/models/` (sha256 in its
-# `MANIFEST.json`).
+# 40-step (400 s) open-loop rollouts.  The trained weights are a design output, frozen in
+# `results/models/` (sha256 in its `MANIFEST.json`, the training's record in `training.json`):
+# `make design` trains them (`openev train`), this notebook evaluates them, and `openev train --check`
+# re-trains to compare.
 #
 # Outputs: `results/tables/tab08_surrogates.{csv,tex}`, `results/tables/tab08b_koopman_search.{csv,tex}`,
-# `results/figures/fig07_surrogates.{pdf,png}`, `results/values/models.tex`, `results/models/*`.
+# `results/figures/fig07_surrogates.{pdf,png}`, `results/values/surrogates.tex`.
 
 # %%
 import numpy as np
@@ -29,16 +31,16 @@ from openev.params import PlantParams
 from openev.units import k_to_c
 
 P = PlantParams()
-run = st.train_all(params=P)
-predictors = models.load_all(P)  # reload from disk: what the MPC and the gate use
-sets = run["sets"]
-pd.Series(run["timing"]).round(1)
+record = st.training_record()
+predictors = models.load_all(P)  # the frozen weights: what the MPC and the gate use
+sets = st.datasets(params=P)  # the same data the training drew (the same bits on every machine)
+pd.Series(record["timing_s"])
 
 # %% [markdown]
 # ## Koopman dictionary search (selected on in-distribution validation rollouts)
 
 # %%
-search = run["koopman_search"]
+search = record["koopman_search"]
 report.save_table(search, "tab08b_koopman_search", formats={"val_rmse_norm": ".3f"},
                   tex_columns={"family": "dictionary", "size": "size", "bilinear": "bilinear",
                                "n_lift": "lifted dim.", "val_rmse_norm": "val. RMSE (norm.)"})
@@ -99,7 +101,7 @@ i = ev[ev.split == "id"].set_index("model")
 ratio = lambda a, s: o.loc[a, s] / o.loc["sciml", s]  # noqa: E731
 report.write_values("surrogates", {
     "SurTrainPairs": (int(np.prod(sets["train"].u.shape[:2])), "d"),
-    "SurTrainSeconds": (run["timing"]["total_s"], ".0f"),
+    "SurTrainSeconds": (record["timing_s"]["total_s"], ".0f"),
     "SurHorizon": (st.HORIZON, "d"),
     "SurOodSciml": (o.loc["sciml", "overall"], ".3f"),
     "SurOodBlackbox": (o.loc["blackbox", "overall"], ".3f"),

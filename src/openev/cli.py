@@ -66,6 +66,20 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train(args: argparse.Namespace) -> int:
+    from .models import training
+
+    if args.check:
+        ok, table = training.check_retraining()
+        print(table.to_string(index=False))
+        print(f"openev train --check: re-trained scores {'within' if ok else 'NOT within'} "
+              f"{training.CHECK_RTOL:g} (relative) of the frozen models'")
+        return 0 if ok else 1
+    run = training.train_all()
+    print(f"trained in {run['timing']['total_s']:.0f} s: {', '.join(run['manifest']['sha256'])} written to results/models")
+    return 0
+
+
 def _cmd_verify(args: argparse.Namespace) -> int:
     import secrets
 
@@ -130,6 +144,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--decision-timeout", type=float, default=None, metavar="S",
                    help="fail a run whose controller takes longer than S seconds for one decision")
     p.set_defaults(func=_cmd_evaluate)
+    p = sub.add_parser("train", help="train the learned prediction models into results/models (a design step: make design)")
+    p.add_argument("--check", action="store_true",
+                   help="re-train into a temporary folder and compare the scores with the committed models' instead")
+    p.set_defaults(func=_cmd_train)
     p = sub.add_parser("verify", help="re-run committed runs from scratch and compare every KPI with results/runs")
     p.add_argument("--sample-seed", type=int, default=None, help="repeat a draw (default: a fresh one, printed)")
     p.add_argument("--budget", type=float, default=120.0, metavar="S",

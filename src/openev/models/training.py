@@ -311,8 +311,56 @@ def train_all(seed: int = SEED, params: PlantParams | None = None, out: Path = M
     manifest = {"seed": seed, "sha256": hashes, "koopman": models["koopman"].label,
                 "epochs": {k: h["epochs"] for k, h in hists.items()}}
     (Path(out) / "MANIFEST.json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    record = {"n_train_pairs": log["n_train_pairs"], "timing_s": {k: round(v, 1) for k, v in timing.items()},
+              "best_val": {k: h["best_val"] for k, h in hists.items()},
+              "koopman_search": search.to_dict(orient="records")}
+    (Path(out) / TRAINING_RECORD).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
     return {"models": models, "sets": sets, "history": hists, "koopman_search": search,
             "timing": timing, "manifest": manifest}
+
+
+TRAINING_RECORD = "training.json"  # what the training did (timing, Koopman search), beside the frozen weights
+
+
+def training_record(directory: Path = MODELS_DIR) -> dict:
+    """The record :func:`train_all` wrote beside the weights (``make design`` trains; ``make reproduce`` reads)."""
+    path = Path(directory) / TRAINING_RECORD
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing: the surrogates are trained by `make design` (openev train)")
+    rec = json.loads(path.read_text())
+    rec["koopman_search"] = pd.DataFrame(rec["koopman_search"])
+    return rec
+
+
+CHECK_RTOL = 1e-3  # a re-training must reproduce every score of the frozen models to this relative tolerance
+
+
+def check_retraining(seed: int = SEED, params: PlantParams | None = None, directory: Path = MODELS_DIR,
+                     verbose: bool = True) -> tuple[bool, pd.DataFrame]:
+    """Re-train into a temporary folder and compare the scores (:func:`evaluate`) with the frozen models'.
+
+    The trained weights are a design output (``make design``), because training sums through BLAS,
+    whose kernels, and so the last bits of every product, depend on the CPU: on another machine a
+    re-training lands on other weights in their last digits.  What must agree is what the weights do:
+    every score of :func:`evaluate` within :data:`CHECK_RTOL` (relative).  Returns whether it does and
+    the frozen and re-trained scores side by side."""
+    import tempfile
+
+    from .io import load_all
+
+    params = params or PlantParams()
+    sets = datasets(seed, params)
+    frozen = evaluate(load_all(params, directory), sets, params)
+    with tempfile.TemporaryDirectory() as tmp:
+        train_all(seed, params, Path(tmp), verbose)
+        fresh = evaluate(load_all(params, Path(tmp)), sets, params)
+    cols = [c for c in frozen.columns if c.startswith("rmse_") or c == "overall"]
+    both = frozen[["split", "model"] + cols].merge(fresh[["split", "model"] + cols], on=["split", "model"],
+                                                   suffixes=("_frozen", "_retrained"))
+    rel = np.max([np.abs(both[f"{c}_retrained"] / both[f"{c}_frozen"].where(both[f"{c}_frozen"] != 0, 1.0)
+                         - np.where(both[f"{c}_frozen"] != 0, 1.0, 0.0)) for c in cols], axis=0)
+    both["max_rel_diff"] = rel
+    return bool((rel <= CHECK_RTOL).all()), both
 
 
 # --------------------------------------------------------------------------- evaluation
