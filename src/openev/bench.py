@@ -256,6 +256,30 @@ def mpc_lockstep_times(n_members: int = 15, scenario_key: str = "E", cycles=("us
              "config": f"H={cfg.horizon} N={cfg.samples} elites={cfg.elites} iters={cfg.iterations}"}]
 
 
+def rule_based_trip_times(keys=("A", "C", "D", "REAL_cold"), seeds=range(5)) -> list[dict]:
+    """CPU and wall time of one whole rule-based run as the run engine executes it (disturbances, the
+    closed loop, the frame, the KPIs and the objective), the production default on each family's trips
+    (a warm-up run of each first: numba compilation and the weather's caches)."""
+    from .experiments import runner
+    from .experiments.plan import Run
+
+    rows = []
+    for key in keys:
+        runner.execute(Run("bench", key, "rule_based", "", "nominal", 100))
+        wall, cpu, dur = [], [], []
+        for s in seeds:
+            run = Run("bench", key, "rule_based", "", "nominal", int(s))
+            c0, t0 = time.process_time(), time.perf_counter()
+            runner.execute(run)
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+            dur.append(runner.scenarios.get(key).trip(int(s)).duration_s)
+        rows.append({"benchmark": f"rule-based trip {key}", "batch": 1, **_stats(wall, cpu),
+                     "state_steps_per_s": float(np.sum(dur) / np.sum(cpu)),
+                     "config": f"runner.execute, seeds {min(seeds)}-{max(seeds)}, {np.mean(dur):.0f} s trips on average"})
+    return rows
+
+
 def fmu_step_cost(n_steps: int = 400, reps: int = 5) -> list[dict]:
     """Wall and CPU time per 1 s plant step through :class:`openev.fmu.FMUPlant` and the Python plant
     (``reps`` blocks of ``n_steps`` steps)."""
@@ -297,6 +321,7 @@ def main(argv=None) -> int:
     rows += pmv_throughput()
     rows += mpc_decision_times(names=["sciml", "nominal"] if args.quick else None)
     rows += mpc_lockstep_times(n_members=4 if args.quick else 15)
+    rows += rule_based_trip_times(seeds=range(2) if args.quick else range(5))
     ref_after = reference_kernels(t_min)
     ref = {r["benchmark"]: float(np.median([r["seconds_per_call"], a["seconds_per_call"]]))
            for r, a in zip(ref_before, ref_after)}

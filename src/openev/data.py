@@ -95,12 +95,16 @@ def load_cycle(name: str) -> pd.DataFrame:
     key = name.lower()
     if key not in CYCLES:
         raise ValueError(f"unknown drive cycle {name!r}; choose one of {CYCLES}")
-    return _bundled_cycle(key).copy()
+    where = manifest.resolve(manifest.entry(f"cycle/{key}").location)
+    st = where.stat() if where.is_file() else None
+    stamp = (str(where), st.st_mtime_ns, st.st_size) if st else (str(where), 0, -1)
+    return _bundled_cycle(key, *stamp).copy()
 
 
-@lru_cache(maxsize=None)
-def _bundled_cycle(key: str) -> pd.DataFrame:
-    """A bundled EPA cycle, read and checked against its sha256 once per process (:func:`load_cycle`)."""
+@lru_cache(maxsize=32)
+def _bundled_cycle(key: str, where: str, mtime_ns: int, size: int) -> pd.DataFrame:
+    """A bundled EPA cycle, read and checked against its sha256 (:func:`load_cycle`): once per process and
+    file version (its path, modification time and size), so a file moved or edited is checked again."""
     path = manifest.verified_path(f"cycle/{key}")
     raw = pd.read_csv(path)
     if key == "sc03":

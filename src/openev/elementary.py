@@ -14,14 +14,14 @@ fast-math (so no contraction into fused multiply-adds either).
 Each function is a scalar kernel (``_exp``, ... callable from compiled code) and a numpy ufunc of
 the same arithmetic (``exp``, ...) for arrays and scalars from Python; both give the same bits.
 Accuracy, checked by ``tests/unit/test_elementary.py`` against correctly rounded references
-(Python's ``decimal``): within 1 ulp for ``exp``, ``expm1``, ``log``, ``cbrt``, ``sin``, ``cos``,
-within 2 ulp for ``tan``, ``arctan``, ``arctan2``, ``arcsin``, ``arccos`` and ``tanh``.  ``power``
+(Python's ``decimal``): within 1 ulp for ``exp``, ``expm1``, ``log`` and ``cbrt``, 1.5 ulp for ``sin``
+and ``cos``, 3 ulp for ``tan``, ``arctan``, ``arctan2``, ``arcsin``, ``arccos`` and ``tanh``.  ``power``
 (``exp(y log x)``) has the relative error of its product, about ``|y log x| * 2**-53``.
 
 The algorithms are the textbook ones (Muller, *Elementary Functions*, 3rd ed., Birkhaeuser 2016):
 additive range reduction by a constant split into exactly representable parts (Cody and Waite),
-then Taylor polynomials of enough degree on the reduced interval (their truncation error is below
-1e-18 relative, far under rounding), evaluated by Horner's rule.
+table-driven reduction for ``exp`` and ``log`` (Tang), then Taylor polynomials of enough degree on
+the reduced interval (their truncation error is below 1e-18 relative, far under rounding).
 
 ``tanh32`` is the single-precision activation of the surrogate networks
 (:mod:`openev.models.mlp`): a rational approximation, branch-free so that compiled loops over a
@@ -338,7 +338,7 @@ def _reduce_pio2(x):
 
 @numba.njit(cache=True)
 def _sin(x):
-    """sin x [1] (x in radians), within 1 ulp for |x| < 2**19 pi/2."""
+    """sin x [1] (x in radians), within 1.5 ulp for |x| < 2**19 pi/2."""
     if x != x or x == math.inf or x == -math.inf:
         return math.nan
     if abs(x) <= PI_4:
@@ -355,7 +355,7 @@ def _sin(x):
 
 @numba.njit(cache=True)
 def _cos(x):
-    """cos x [1] (x in radians), within 1 ulp for |x| < 2**19 pi/2."""
+    """cos x [1] (x in radians), within 1.5 ulp for |x| < 2**19 pi/2."""
     if x != x or x == math.inf or x == -math.inf:
         return math.nan
     if abs(x) <= PI_4:
@@ -372,7 +372,7 @@ def _cos(x):
 
 @numba.njit(cache=True)
 def _tan(x):
-    """tan x [1] (x in radians), within 2 ulp: the reduced sine over the reduced cosine."""
+    """tan x [1] (x in radians), within 3 ulp: the reduced sine over the reduced cosine."""
     if x != x or x == math.inf or x == -math.inf:
         return math.nan
     n, r = _reduce_pio2(x)
@@ -404,7 +404,7 @@ def _atan_reduced(u):
 
 @numba.njit(cache=True)
 def _arctan(x):
-    """arctan x [rad] in (-pi/2, pi/2), within 2 ulp.
+    """arctan x [rad] in (-pi/2, pi/2), within 3 ulp.
 
     |x| > 1 folds to pi/2 - arctan(1/|x|); above tan(pi/12), arctan t = pi/6 + arctan((sqrt3 t - 1)/(sqrt3 + t))."""
     if x != x:
@@ -426,7 +426,7 @@ def _arctan(x):
 
 @numba.njit(cache=True)
 def _arctan2(y, x):
-    """The angle of the point (x, y) [rad] in [-pi, pi], within 2 ulp (signed zeros as C's atan2)."""
+    """The angle of the point (x, y) [rad] in [-pi, pi], within 3 ulp (signed zeros as C's atan2)."""
     if x != x or y != y:
         return math.nan
     if y == 0.0:
@@ -455,7 +455,7 @@ def _arctan2(y, x):
 
 @numba.njit(cache=True)
 def _arcsin(x):
-    """arcsin x [rad] for |x| <= 1 (NaN outside), within 2 ulp: arctan2(x, sqrt((1 - x)(1 + x)))."""
+    """arcsin x [rad] for |x| <= 1 (NaN outside), within 3 ulp: arctan2(x, sqrt((1 - x)(1 + x)))."""
     if not abs(x) <= 1.0:
         return math.nan
     return _arctan2(x, math.sqrt((1.0 - x) * (1.0 + x)))
@@ -463,7 +463,7 @@ def _arcsin(x):
 
 @numba.njit(cache=True)
 def _arccos(x):
-    """arccos x [rad] in [0, pi] for |x| <= 1 (NaN outside), within 2 ulp."""
+    """arccos x [rad] in [0, pi] for |x| <= 1 (NaN outside), within 3 ulp."""
     if not abs(x) <= 1.0:
         return math.nan
     return _arctan2(math.sqrt((1.0 - x) * (1.0 + x)), x)
@@ -472,7 +472,7 @@ def _arccos(x):
 # ------------------------------------------------------------------ hyperbolic
 @numba.njit(cache=True)
 def _tanh(x):
-    """tanh x [1], within 2 ulp: expm1(2|x|) / (expm1(2|x|) + 2), 1 beyond |x| = 22."""
+    """tanh x [1], within 3 ulp: expm1(2|x|) / (expm1(2|x|) + 2), 1 beyond |x| = 22."""
     if x != x:
         return x
     a = abs(x)
@@ -499,7 +499,7 @@ TANH32_Q = tuple(np.float32(c) for c in _TQ)
 @numba.njit(cache=True)
 def tanh32(x):
     """tanh of a float32 [1] in float32 arithmetic, branch-free (compiled loops vectorise it).
-    Within 8 float32 ulp of tanh."""
+    Within 8 float32 ulp of tanh (measured: 6.3), never beyond +-1."""
     p, q = TANH32_P, TANH32_Q
     lim = np.float32(TANH32_CLIP)
     one = np.float32(1.0)

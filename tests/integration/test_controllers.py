@@ -280,7 +280,7 @@ def test_baseline_proposal_bounds_the_chosen_plans_model_cost():
     than holding the shadow rule-based command over the horizon; without it a small sampler can."""
 
     model = runner._models()["sciml"]
-    cfg = control.MPCConfig(horizon=10, samples=16, elites=4, iterations=1, first_iterations=1, sigma0=0.6,
+    cfg = control.MPCConfig(horizon=10, samples=8, elites=2, iterations=1, first_iterations=1, sigma0=0.6,
                                 bound_proposals=False, step_proposals=0.0)
     o = obs(t_cab=c_to_k(31.0).item(), t_amb=c_to_k(35.0).item(), t_batt=c_to_k(36.0).item(), key="C")
     d = np.tile(o.d, (cfg.horizon, 1))
@@ -294,7 +294,7 @@ def test_baseline_proposal_bounds_the_chosen_plans_model_cost():
         return float(control.stage_cost(xs, plan, o.u_prev, d[None], o, c.weights)[0])
 
     worse = 0
-    for seed in range(6):
+    for seed in range(12):
         for c in (cfg, replace(cfg, baseline_proposal=False)):
             mpc = control.CEMMPC(model, c)
             mpc.reset(scenarios.get("C"), seed)

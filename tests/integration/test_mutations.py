@@ -137,13 +137,15 @@ def _g13_module():
 
 
 def test_the_rerun_sample_is_drawn_afresh_and_covers_every_experiment_and_controller():
+    from openev.experiments import verify
+
     g13 = _g13_module()
-    a, b = g13.draw_sample(1), g13.draw_sample(2)
-    assert a == g13.draw_sample(1) and a != b  # reproducible by its seed, different across seeds
+    a, b = verify.draw_sample(1, g13.RERUN_BUDGET_S), verify.draw_sample(2, g13.RERUN_BUDGET_S)
+    assert a == verify.draw_sample(1, g13.RERUN_BUDGET_S) and a != b  # reproducible by its seed, different across seeds
     for s in (a, b):
         assert {r.experiment for r in s} == set(g13.ex.EXPERIMENTS)
         assert {r.controller for r in s} == set(g13.ex.CONTROLLERS)
-        cost = sum(g13.COST_S_PER_SIMULATED_S[r.controller] * g13.ex.runner._duration(r.scenario) for r in s)
+        cost = sum(verify.COST_S_PER_SIMULATED_S[r.controller] * g13.ex.runner._duration(r.scenario) for r in s)
         assert cost <= g13.RERUN_BUDGET_S
     # the gate's seed is fresh on every invocation unless OPENEV_RERUN_SEED repeats one
     with pytest.MonkeyPatch.context() as mp:

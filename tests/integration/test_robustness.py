@@ -245,7 +245,7 @@ def test_an_interrupted_sweep_says_what_is_cached_and_how_to_resume(cache_root, 
     runs = [experiments.Run("probe", "A", "rule_based", "", "nominal", s) for s in range(3)]
     cache.store(runs[0], {**RESULT, "seed": 0, "key": runs[0].key(), "experiment": "probe"})
 
-    def interrupted(batch, parent_pid=None):
+    def interrupted(batch, parent_pid=None, expected=None):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(runner, "_execute_task", interrupted)

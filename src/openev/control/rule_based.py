@@ -46,8 +46,8 @@ _Q_GLAZ = DISTURBANCES.index("q_glaz_W")
 # R8's radiant estimate as calibrated (calibrate_radiant) on the production default's development
 # trips (the six families, seeds 100-104): it takes the RMS of t_rad - t_air from 12.9 K to 3.3 K;
 # an integration test recomputes it
-RAD_SUN_K_PER_KW = 21.3
-RAD_AMB = 0.536
+RAD_SUN_K_PER_KW = 21.1
+RAD_AMB = 0.537
 
 
 @dataclass

@@ -3,7 +3,7 @@
 Written on :mod:`openev.elementary` so that a trip's solar disturbances are the same bits on every
 machine (pvlib, which the project used before, evaluates the same models through numpy's and the C
 library's trigonometry, whose last bits differ between CPUs).  ``tests/unit/test_solar.py`` holds
-every function to pvlib (Holmgren et al. 2018): the sun's apparent zenith and azimuth within 0.01
+every function to pvlib (Holmgren et al. 2018): the sun's apparent zenith within 0.015 deg and azimuth within 0.05
 deg of pvlib's SPA (Reda and Andreas 2008) over a year at the benchmark's sites, and given the same
 sun, the extraterrestrial irradiance, air mass, angle of incidence, Perez sky diffuse and glass
 incidence-angle modifier to round-off.
@@ -62,7 +62,7 @@ def position(times: pd.DatetimeIndex, latitude_deg: float, longitude_deg: float,
     the equation of the centre, nutation and aberration in longitude, the corrected obliquity; the
     equation of time; the hour angle from UTC and the longitude), then the refraction of Bennett's
     formula scaled to the site's pressure and ``temperature_C`` (the SPA's correction, applied while
-    the sun is above -0.83 deg of geometric elevation).  Within 0.01 deg of the SPA for the years
+    the sun is above -0.83 deg of geometric elevation).  Within 0.015 deg of the SPA for the years
     of the weather files (unit test).
     """
     ns = np.asarray(pd.DatetimeIndex(times).tz_convert("UTC").as_unit("ns").asi8)  # integer nanoseconds since 1970
