@@ -426,3 +426,28 @@ def test_the_compiled_cost_is_the_sum_of_its_terms_from_the_numpy_kernels():
         fog = np.maximum(p.guards.fog_guard_K - plant.fog_margin_K(x[:, k[:3]], us[:, k[:3]], d[k[:3]], p), 0) ** 2
         jp[:, :3] += 2 * w.fog * fog
         np.testing.assert_allclose(got, j.sum(axis=1) + jp.sum(axis=1), rtol=1e-12)
+
+
+def test_the_compiled_rule_based_trip_equals_the_step_by_step_loop():
+    """A production rule-based episode runs as one compiled loop (rule_based.trip); a subclass takes the
+    step-by-step loop of observe/act/advance.  Both give the same frame bit for bit and the same KPIs, with
+    the production default and with R8's comfort target, on fixed and TMY3 weather, and the same error for
+    a command outside [0, 1]."""
+    from openev.control.rule_based import RuleBased, RuleBasedConfig
+
+    class StepByStep(RuleBased):
+        pass
+
+    target = RuleBasedConfig(comfort_target=True, rad_sun_K_per_kW=21.1, rad_amb=0.537, target_offset_K=0.5)
+    for key, cfg in (("C", RuleBasedConfig()), ("REAL_cold", RuleBasedConfig()), ("E", target), ("HO_tampa_humid", target)):
+        sc = scenarios.get(key)
+        f1, k1 = episode.run_episode(sc, RuleBased(cfg), 2)
+        f2, k2 = episode.run_episode(sc, StepByStep(cfg), 2)
+        cols = f1.select_dtypes("number").columns
+        assert list(cols) == list(f2.select_dtypes("number").columns)
+        assert np.array_equal(f1[cols].to_numpy(), f2[cols].to_numpy(), equal_nan=True), key
+        assert k1 == k2
+    bad = RuleBasedConfig(blow_min=1.5)  # a blower command above 1
+    for ctrl in (RuleBased(bad), StepByStep(bad)):
+        with pytest.raises(ValueError, match=r"returned \[.*\] at t = 40 s: commands must be finite and in \[0, 1\]"):
+            episode.run_episode(scenarios.get("C"), ctrl, 0)
