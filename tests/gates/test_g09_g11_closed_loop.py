@@ -36,12 +36,14 @@ def _worst(df, col):
     return f"{r['scenario']}/{r['metric']}"
 
 
-@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol (15 differing trips per family, the tuned baseline, the "
-                   "design frozen before the evaluation), 27/30: C's comfort -42.9 % (PMV RMS 0.524 vs 0.379 for 1.15 vs "
-                   "2.11 kWh: the MPC holds 25.5 degC where the tuned baseline's PMV-neutral target is 23.6 degC), E's "
-                   "comfort -4.9 % (2.323 vs 2.245) and A's comfort -3.4 % (2.250 vs 2.186), where both controllers pull "
-                   "a soaked cabin down at full blower and the MPC eases the compressor (0.80 vs 1.00 after the pull-down) "
-                   "for 12-13 % less energy (0.20 and 0.31 kWh); against the production default also 27/30")
+@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol, regenerated on the issue-38 arithmetic (the same bits on "
+                   "any CPU; Box-Muller noise draws, so every seed drew new noise), 28/30: C's comfort -64.9 % (PMV RMS 0.513 "
+                   "vs 0.352 for 1.18 vs 1.96 kWh: after the pull-down the MPC holds 25.5 degC at compressor 0.36 where the "
+                   "tuned baseline's PMV-neutral target holds 24.0 degC at 0.73) and A's comfort -2.3 % (2.244 vs 2.202), "
+                   "where both controllers pull a soaked cabin down at full blower and the MPC eases the compressor (0.90 "
+                   "vs 1.00) for 8 % less energy (1.18 vs 1.28 kWh); against the production default also 28/30 (A's comfort "
+                   "-1.4 %, REAL_cold's energy -12.5 %)")
+
 def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     n_pos = int((stats.mean_gain_pct > 0).sum())
     neg = stats[stats.mean_gain_pct <= 0]
@@ -52,9 +54,11 @@ def test_g09_mpc_beats_rule_based_on_every_mean(gate, stats):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol, 17/30 (max p_Holm 0.84, min rank-biserial -1.00): "
-                   "with trips that differ, 13 cells are not unanimous over the 15 trips, among them the three comfort cells "
-                   "that go against the MPC (C's unanimously) and REAL_hot's comfort, a near tie (+1.3 %, p_Holm 0.84)")
+@pytest.mark.xfail(strict=True, reason="regenerated on the issue-38 arithmetic, 14/30 (max p_Holm 0.84, min rank-biserial "
+                   "-1.00): with trips that differ, 14 cells are not unanimous over the 15 trips (among them A's energy "
+                   "+4.7 % and E's energy +0.9 %, p_Holm 0.84) and the two comfort cells that go against the MPC (A and C, "
+                   "unanimously)")
+
 def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert set(stats.n) == {len(ex.MAIN_SEEDS)}
     good = (stats.p_holm < 0.01) & (stats.rbc == 1.0)
@@ -64,10 +68,11 @@ def test_g10_every_comparison_is_significant_and_unanimous(gate, stats, main):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol (fresh seeds 300-301, the tuned baseline), 574/660 "
-                   "over 22 variants (worst heat_pump.cop_cool_ref*0.8 C/comfort_rmse -49.8 %): every one of the 86 "
-                   "exceptions is a comfort cell (A, C and E 22/22 variants each, REAL_hot 20/22); energy, CO2, gradient "
-                   "and health stay positive under every variant")
+@pytest.mark.xfail(strict=True, reason="regenerated on the issue-38 arithmetic (fresh seeds 300-301, the tuned baseline), "
+                   "572/660 over 22 variants (worst heat_pump.cop_cool_ref*0.8 A/grad_mean_K -117.5 %): of the 88 exceptions "
+                   "64 are comfort cells, 18 gradient and 6 energy (A 40, C 22, D 17, E 8, REAL_hot 1); CO2 and health stay "
+                   "positive under every variant")
+
 def test_g11_gains_stay_positive_under_perturbation(gate):
     means = ex.sensitivity_cells(ex.load("sensitivity")).reset_index()
     n_pos = int((means.gain_pct > 0).sum())
@@ -78,11 +83,14 @@ def test_g11_gains_stay_positive_under_perturbation(gate):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol, 291 s over the MPC runs: 283 s of the cabin outside "
-                   "its limits after the pull-down in one cold trip of the Koopman-model MPC (ablation, REAL_cold seed 2) "
-                   "and 8 s of a fogged windshield in one held-out trip of the paper's MPC (HO_long_mixed seed 11: on a "
-                   "mild humid morning, the shield's cooling-mode defog action switches the compressor on and the cold "
-                   "supply air takes the glass below the cabin's dew point for seconds)")
+@pytest.mark.xfail(strict=True, reason="regenerated on the issue-38 arithmetic, 1159 s over the MPC runs: 681 s in four "
+                   "early design steps on one hot development trip (E seed 102, the pack over its limit: plain 310 s, "
+                   "bounds 146 s, pump floor 153 s, steps 72 s; the production default leaves that trip's pack over its "
+                   "limit for 602 s, and E seeds 101 and 104 for 249 and 308 s), 470 s of the cabin outside its limits "
+                   "after the pull-down in one cold trip of the Koopman-model MPC (ablation, REAL_cold seed 2) and 8 s of a "
+                   "fogged windshield in one held-out trip of the paper's MPC (HO_long_mixed seed 11: the shield's "
+                   "cooling-mode defog cools the glass below the cabin's dew point)")
+
 def test_g13_shielded_mpc_never_violates_a_hard_limit(gate):
     frames = [ex.load(e) for e in ex.EXPERIMENTS]
     mpc = pd.concat([f[f.controller == "mpc"] for f in frames])

@@ -57,10 +57,13 @@ def test_every_scenario_runs_on_the_fmu(gate):
     assert ok
 
 
-@pytest.mark.xfail(strict=True, reason="on the issue-23 protocol, 25/30 on the FMU (seed 0, against the tuned "
-                   "baseline): the comfort of C (-34.5 %), E (-11.8 %) and A (-1.7 %), cells that fail on the Python plant "
-                   "(G09), and REAL_cold's CO2 (-2.9 %) and health (-4.2 %); max FMU-Python gap 7.7 pp, median 0.4 pp; the "
-                   "FMU agrees with the Python references open loop (G12's cross-check)")
+@pytest.mark.xfail(strict=True, reason="regenerated on the issue-38 arithmetic, 22/30 on the FMU (seed 0, against the "
+                   "tuned baseline): the comfort of C (-103.5 %; -157.2 % on the Python plant's seed 0), E (-4.9 %) and A "
+                   "(-1.4 %), A's energy (-0.6 %) and gradient (-11.2 %), REAL_cold's CO2 (-1.4 %) and health (-5.2 %), and "
+                   "REAL_hot's energy (-39.9 %; -27.1 % on the Python plant: a trip of four US06 from SOC 0.53 that empties "
+                   "the pack); max FMU-Python gap 53.6 pp (C's comfort), median 1.0 pp; the FMU agrees with the Python "
+                   "references open loop (G12's cross-check)")
+
 def test_all_gains_are_positive_on_the_fmu(gate):
     """The gains recomputed from the FMU closed-loop runs of the run engine (results/runs/fmu.csv)."""
     tab = derived.fmu_gains(ex.load(ex.FMU_EXPERIMENT), ex.load("main"))
