@@ -20,8 +20,8 @@ def test_fresh_run_reproduces_stored_outputs(gate, tmp_path):
     assert ok
 
 
-def test_reidentified_plant_cabin_matches_energyplus(gate):
-    r = ep.compare()
+def test_reidentified_plant_cabin_matches_energyplus(gate, energyplus_comparison):
+    r = energyplus_comparison
     v, lo, hi = r["reid"]["values"], r["reid"]["lower"], r["reid"]["upper"]
     inside = all(lo[k] <= v[k] <= hi[k] for k in v)
     at_bound = [k for k in v if min(v[k] - lo[k], hi[k] - v[k]) <= 1e-6 * (hi[k] - lo[k])]

@@ -49,12 +49,11 @@ def test_minute_steps_are_the_plant_cabin():
     assert abs(x[0, 3] - 273.15 - minute[-1]) < 0.02
 
 
-def test_reidentification_fits_better_and_stays_inside_its_bounds():
-    df = ep.load_outputs()
+def test_reidentification_fits_better_and_stays_inside_its_bounds(energyplus_comparison):
+    r = energyplus_comparison  # ep.compare(): reidentify on the first day (shared with G06)
     cab = PlantParams().cabin
-    d1 = ep.day(df, ep.ID_DAY)
-    drv = ep.drivers(d1)
-    reid = ep.reidentify(d1, cab, drv)
+    d1, drv = r["days"][0], r["drivers"][0]
+    reid = r["reid"]
     assert ep.rmse_day(d1, reid["cabin"], drv) <= ep.rmse_day(d1, cab, drv)
     assert set(reid["values"]) == set(ep.REID_FIELDS)
     assert all(reid["lower"][k] <= v <= reid["upper"][k] for k, v in reid["values"].items())
