@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from . import control, episode, experiments, metrics, scenarios
-from .experiments import runner
+from .experiments import cache, runner
 from .params import PlantParams
 from .vocabulary import CONTROL_DT_S, INPUTS, N_U
 
@@ -141,8 +141,9 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
 
     Every argument is checked before anything runs.  With ``out``, each finished run of the
     user's controller is appended to ``out/runs_yours.jsonl`` at once, and a rerun with the same
-    controller code (:func:`controller_version`), plant and seeds takes those runs from there: an
-    interrupted or failed evaluation resumes.
+    controller code (:func:`controller_version`), plant, scenario definitions and package version
+    (:func:`run_version`) takes those runs from there: an interrupted or failed evaluation resumes,
+    and an edited scenario file or package is recomputed (said on stderr).
     """
     if plant_kind not in ("python", "fmu"):
         raise ValueError(f"--plant must be python or fmu, got {plant_kind!r}")
@@ -157,7 +158,9 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
     _Checked(factory(), spec, keys[0], 0, None)  # the factory returns a controller (checked once, up front)
     out = check_out(out) if out is not None else None
     version = controller_version(spec)
-    done = _finished(out, version, plant_kind) if out is not None else {}
+    done, notes = _finished(out, version, plant_kind, keys) if out is not None else ({}, [])
+    for note in notes:
+        print(note, file=sys.stderr)
     p = PlantParams()
     rows = []
     if plant_kind == "python":  # the baselines through the cached run engine
@@ -198,7 +201,8 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
         done[(k, s)] = kpi
         if out is not None:
             with open(out / RUNS_FILE, "a") as fh:
-                fh.write(json.dumps({"version": version, "plant": plant_kind, "scenario": k, "seed": s, **kpi}) + "\n")
+                fh.write(json.dumps({"version": version, "plant": plant_kind, "scenario": k, "seed": s,
+                                     "run_version": run_version(version, plant_kind, k), **kpi}) + "\n")
         rows.append({"scenario": k, "seed": s, "controller": "yours", **kpi})
     kpis = pd.DataFrame(rows).assign(model="", variant="nominal")
     gains = pd.concat([experiments.gains(kpis, candidate=(c, "")).assign(controller=c) for c in ("yours", "paper_mpc")],
@@ -217,19 +221,37 @@ RUNS_FILE = "runs_yours.jsonl"
 MAGNITUDES = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct", "wh_per_km", "violation_s")
 
 
-def _finished(out: Path, version: str, plant_kind: str) -> dict:
-    """Finished runs of this controller version on this plant, from ``out/runs_yours.jsonl``."""
+def run_version(controller: str, plant_kind: str, key: str) -> str:
+    """What a finished run of the user's controller was computed from: the controller's code
+    (:func:`controller_version`), the plant, the scenario's definition (a scenario file's contents,
+    :func:`openev.scenarios.definition_digest`) and the package's own code, data, lock and models
+    (:func:`openev.experiments.cache.code_version`).  A run is reused only when all of them match."""
+    blob = json.dumps({"controller": controller, "plant": plant_kind, "scenario": scenarios.definition_digest(key),
+                       "code": cache.code_version(fmu=plant_kind == "fmu")}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _finished(out: Path, version: str, plant_kind: str, keys) -> tuple[dict, list[str]]:
+    """Finished runs of this controller version on this plant, from ``out/runs_yours.jsonl``, each
+    reused only if its :func:`run_version` is today's; and, for the user, what was not reused and why."""
     path = out / RUNS_FILE
-    done = {}
+    done, stale = {}, set()
+    today = {k: run_version(version, plant_kind, k) for k in keys}
     if path.is_file():
         for line in path.read_text().splitlines():
             try:
                 r = json.loads(line)
             except json.JSONDecodeError:
                 continue  # a line cut by an interrupt
-            if r.get("version") == version and r.get("plant") == plant_kind:
+            if r.get("version") != version or r.get("plant") != plant_kind or r.get("scenario") not in today:
+                continue
+            if r.get("run_version") == today[r["scenario"]]:
                 done[(r["scenario"], r["seed"])] = {m: r[m] for m in metrics.ALL_METRICS}
-    return done
+            else:
+                stale.add(r["scenario"])
+    notes = [f"{RUNS_FILE}: the runs of {Path(k).name if scenarios.is_file_spec(k) else k} were computed from another "
+             f"scenario definition or package version; they are recomputed, not reused" for k in sorted(stale)]
+    return done, notes
 
 
 def main(args) -> int:

@@ -54,6 +54,35 @@ def test_evaluate_scores_the_example_controller(tmp_path, monkeypatch, capsys):
         evaluate.load_factory("no_colon_here")
 
 
+def test_evaluate_reuses_a_run_only_for_the_same_scenario_definition_and_package(tmp_path, capsys):
+    """A finished run of the user's controller is reused for the same controller code, plant, scenario
+    definition and package version: a scenario file edited in place between two evaluations into the same
+    --out is recomputed, and stderr says so (the issue's 5 degC -> 40 degC case)."""
+    import json
+
+    from openev import metrics
+
+    sc = tmp_path / "trip.toml"
+    text = (paths.ROOT / "examples" / "greensboro_summer.toml").read_text()
+    sc.write_text(text)
+    key = str(sc.resolve())
+    spec = str(paths.ROOT / "examples" / "pi_controller.py") + ":make"
+    version = evaluate.controller_version(spec)
+    kpi = {m: 1.0 for m in metrics.ALL_METRICS}
+    line = {"version": version, "plant": "python", "scenario": key, "seed": 0,
+            "run_version": evaluate.run_version(version, "python", key), **kpi}
+    (tmp_path / evaluate.RUNS_FILE).write_text(json.dumps(line) + "\n")
+    done, notes = evaluate._finished(tmp_path, version, "python", [key])
+    assert done == {(key, 0): kpi} and notes == []  # unchanged: reused
+    sc.write_text(text.replace("start_hour = 16.0", "start_hour = 10.0"))  # the same file, another trip
+    done, notes = evaluate._finished(tmp_path, version, "python", [key])
+    assert done == {} and len(notes) == 1 and "recomputed, not reused" in notes[0] and "trip.toml" in notes[0]
+    old = dict(line, run_version="0" * 24)  # a line written by another package version
+    (tmp_path / evaluate.RUNS_FILE).write_text(json.dumps(old) + "\n")
+    sc.write_text(text)
+    assert evaluate._finished(tmp_path, version, "python", [key])[0] == {}
+
+
 def test_the_reward_counts_the_comfort_of_the_step_it_scores():
     """One step's cost includes PMV (and the fog margin) at the state it reaches: the MPC's horizon
     evaluates PMV every other step, which a one-step window must not skip."""
