@@ -182,6 +182,9 @@ GAIN_TEX_COLUMNS = {m: metrics.LABELS[m] + " [\\%]" for m in metrics.GAIN_METRIC
 
 
 # --------------------------------------------------------------------------- notebook 09
+SPREAD_CV_THRESHOLD_PCT = 10.0  # a family whose rule-based energy varies between trips by more is "spread"
+
+
 def closed_loop(runs: pd.DataFrame) -> Derived:
     """The main result (six scenarios x 15 paired seeds): gains, statistics, KPI means, headline macros."""
     out = Derived()
@@ -282,7 +285,8 @@ def closed_loop(runs: pd.DataFrame) -> Derived:
     rb0_cv = sp[sp.controller == CONTROLLER_LABELS["rule_based"]].energy_kWh_cv_pct
     vals |= {"SpreadEnergyCvMinTuned": (float(rb_cv.min()), ".0f"), "SpreadEnergyCvMaxTuned": (float(rb_cv.max()), ".0f"),
              "SpreadEnergyCvMinDefault": (float(rb0_cv.min()), ".0f"),
-             "SpreadFamiliesOverTen": (int((rb0_cv >= 10.0).sum()), "d")}
+             "SpreadFamiliesOverTen": (int((rb0_cv >= SPREAD_CV_THRESHOLD_PCT).sum()), "d"),
+             "SpreadCvThresholdPct": (SPREAD_CV_THRESHOLD_PCT, ".0f")}
     out.values("closed_loop", vals)
     return out
 
