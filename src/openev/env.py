@@ -32,7 +32,7 @@ from . import episode, scenarios
 from .control import CostWeights, Forecaster, stage_cost
 from .params import PlantParams
 from .plant import PythonPlant
-from .vocabulary import CONTROL_DT_S, N_D, N_U, N_X
+from .vocabulary import CONTROL_DT_S, INPUTS, N_D, N_U, N_X
 
 
 class ThermalEnv(gym.Env):
@@ -45,6 +45,9 @@ class ThermalEnv(gym.Env):
         self.params = params or PlantParams()
         self.scenario = scenarios.get(scenario)
         self.plant_kind = plant_kind
+        if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
+            raise ValueError(f"horizon must be a whole number of control steps >= 1 (the forecast the agent sees), "
+                             f"got {horizon!r}")
         self.horizon = int(horizon)
         self.weights = weights or CostWeights()
         self._plant = None
@@ -90,9 +93,14 @@ class ThermalEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         if self._k >= self._n:
             raise RuntimeError("the episode has ended: call reset()")
-        u = np.asarray(action, dtype=float).reshape(N_U)
+        raw = np.asarray(action)
+        if raw.dtype.kind not in "fiu" or raw.size != N_U:  # no bool, complex, string or object actions
+            raise ValueError(f"action must be {N_U} real numbers [{', '.join(INPUTS)}] in [0, 1], got "
+                             f"{action!r} (dtype {raw.dtype}, {raw.size} values) at t = {self._k:g} s")
+        u = raw.astype(float).reshape(N_U)
         if not np.isfinite(u).all() or (u < 0).any() or (u > 1).any():
-            raise ValueError(f"action must be 5 finite commands in [0, 1], got {u}")
+            bad = [f"{INPUTS[j]}={u[j]:g}" for j in range(N_U) if not (np.isfinite(u[j]) and 0.0 <= u[j] <= 1.0)]
+            raise ValueError(f"action must be {N_U} finite commands in [0, 1]: {', '.join(bad)} at t = {self._k:g} s")
         _, obs, fc = self._observation()
         k0 = self._k
         k1 = min(k0 + int(CONTROL_DT_S), self._n)

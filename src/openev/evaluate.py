@@ -218,7 +218,8 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
 
 RUNS_FILE = "runs_yours.jsonl"
 # the magnitudes printed beside the gains (a gain is only as meaningful as what it is a share of)
-MAGNITUDES = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct", "wh_per_km", "violation_s")
+MAGNITUDES = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct", "wh_per_km", "violation_s",
+              "fog_s")
 
 
 def run_version(controller: str, plant_kind: str, key: str) -> str:
@@ -262,7 +263,8 @@ def main(args) -> int:
     res["table"].to_csv(out / "gains.csv", index=False)
     short = lambda k: Path(k).name if scenarios.is_file_spec(k) else k  # noqa: E731  (a file's name, not its path)
     with pd.option_context("display.float_format", "{:.3g}".format, "display.width", 160):
-        print("\nmean KPIs over the seeds (energy kWh, PMV RMS, CO2 ppm, gradient K, infection %, Wh/km, s)")
+        print("\nmean KPIs over the seeds (energy kWh, PMV RMS, CO2 ppm, gradient K, infection %, Wh/km, "
+              "s outside a hard limit, s fogged)")
         mag = res["kpis"].assign(scenario=res["kpis"].scenario.map(short))
         print(mag.groupby(["scenario", "controller"], sort=False)[list(MAGNITUDES)].mean().reset_index()
               .to_string(index=False))

@@ -27,10 +27,16 @@ def test_reward_is_minus_the_cost_and_bad_actions_are_refused():
     assert obs.shape == e.observation_space.shape
     _, r, done, trunc, info = e.step(np.full(5, 0.5))
     assert r == -info["cost"] and not done and not trunc
-    with pytest.raises(ValueError, match="action"):
+    with pytest.raises(ValueError, match=r"u_comp=1\.5, u_blow=1\.5.* at t = 10 s"):
         e.step(np.full(5, 1.5))
+    for bad in (np.full(5, 0.5 + 0j), ["0.5"] * 5, np.ones(5, dtype=bool), np.full(4, 0.5)):  # never converted silently
+        with pytest.raises(ValueError, match="real numbers"):
+            e.step(bad)
     with pytest.raises(ValueError, match="plant_kind"):
         env.ThermalEnv("C", plant_kind="modelica")
+    for h in (0, -3, 2.5, True):
+        with pytest.raises(ValueError, match="horizon"):
+            env.ThermalEnv("C", horizon=h)
     e.close()
 
 
