@@ -123,7 +123,7 @@ def test_g13_sampled_runs_reproduce_exactly(gate):
     n_exp = len({r.experiment for r in sample})
     n_mpc = sum(r.controller == "mpc" for r in sample)
     # the committed CSV keeps 10 significant digits
-    passed = worst <= verify.TOLERANCE and n_exp == len(ex.EXPERIMENTS)
+    passed = worst <= verify.TOLERANCE and n_exp == len(verify.POOL_EXPERIMENTS)
     print(f"G13 re-run sample: seed {seed}, {len(sample)} runs ({n_mpc} MPC, {len(sample) - n_mpc} rule-based; "
           f"{n_exp} experiments), max relative difference {worst:.1e}" + (f" ({where})" if worst > verify.TOLERANCE else ""))
     # the committed gate table stays the same from draw to draw: the draw's details go to the log above

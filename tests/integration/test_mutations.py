@@ -143,10 +143,15 @@ def test_the_rerun_sample_is_drawn_afresh_and_covers_every_experiment_and_contro
     a, b = verify.draw_sample(1, g13.RERUN_BUDGET_S), verify.draw_sample(2, g13.RERUN_BUDGET_S)
     assert a == verify.draw_sample(1, g13.RERUN_BUDGET_S) and a != b  # reproducible by its seed, different across seeds
     for s in (a, b):
-        assert {r.experiment for r in s} == set(g13.ex.EXPERIMENTS)
+        assert {r.experiment for r in s} == set(verify.POOL_EXPERIMENTS)  # the baseline's tuning runs too
         assert {r.controller for r in s} == set(g13.ex.CONTROLLERS)
-        cost = sum(verify.COST_S_PER_SIMULATED_S[r.controller] * g13.ex.runner._duration(r.scenario) for r in s)
-        assert cost <= g13.RERUN_BUDGET_S
+        assert sum(verify.cost_s(r) for r in s) <= g13.RERUN_BUDGET_S
+    # every committed run can be drawn: the oracle's, the estimated-state MPC's and the tuning's among them
+    pool = verify.pool()
+    assert any(r.model == "oracle" for r in pool) and any(r.variant == "mpc:estimated" for r in pool)
+    assert sum(r.experiment == "baseline_design" for r in pool) > 1000
+    drawn = set().union(*(verify.draw_sample(k, g13.RERUN_BUDGET_S) for k in range(40)))
+    assert any(r.model == "oracle" or r.variant == "mpc:estimated" for r in drawn)
     # the gate's seed is fresh on every invocation unless OPENEV_RERUN_SEED repeats one
     with pytest.MonkeyPatch.context() as mp:
         mp.delenv("OPENEV_RERUN_SEED", raising=False)

@@ -11,37 +11,57 @@ from __future__ import annotations
 import numpy as np
 
 from .. import metrics
-from . import runner
-from .plan import CONTROLLERS, EXPERIMENTS, plan
+from . import baseline, runner
+from .plan import CONTROLLERS, EXPERIMENTS, Run, plan
 
-# estimated cost of a run per simulated second, measured on 2 cores (MPC: Sci-ML, one run at a time)
+# estimated cost of a run per simulated second, measured on 2 cores (MPC: Sci-ML, one run at a time; the
+# oracle's MPC predicts with the plant's ten 1 s steps, the estimated-state MPC adds its EKF)
 COST_S_PER_SIMULATED_S = {"rule_based": 0.9e-3, "rule_based_tuned": 0.9e-3, "mpc": 2.5e-3}
+COST_FACTOR = {"oracle": 3.0, "mpc:estimated": 1.5}
 TOLERANCE = 1e-9  # relative: the committed CSVs keep 10 significant digits
+POOL_EXPERIMENTS = (*EXPERIMENTS, baseline.EXPERIMENT)  # every committed run file
+
+
+def pool() -> list:
+    """Every committed run: each experiment's plan, and the baseline's tuning runs as its file holds them
+    (its search is adaptive, so the file is the list of what it ran)."""
+    runs = [r for e in EXPERIMENTS for r in plan(e)]
+    bd = runner.load(baseline.EXPERIMENT)
+    runs += [Run(r.experiment, r.scenario, r.controller, r.model, r.variant, int(r.seed)) for r in bd.itertuples()]
+    return runs
+
+
+def cost_s(run) -> float:
+    """Estimated seconds to re-run ``run`` (:data:`COST_S_PER_SIMULATED_S`, :data:`COST_FACTOR`)."""
+    factor = COST_FACTOR.get(run.model, 1.0) * COST_FACTOR.get(run.variant, 1.0)
+    return factor * COST_S_PER_SIMULATED_S[run.controller] * runner._duration(run.scenario)
 
 
 def draw_sample(seed: int, budget_s: float = 120.0) -> list:
-    """Runs to re-run: one of each controller of every experiment, then more at random while the budget lasts.
+    """Runs to re-run: one of each controller of every committed run file (the baseline's tuning included),
+    then more at random from every committed run (the oracle's and the estimated-state MPC's included)
+    while the budget lasts.
 
-    The estimated cost of a run is its simulated duration times :data:`COST_S_PER_SIMULATED_S`.
+    The estimated cost of a run is :func:`cost_s`.
     """
     rng = np.random.default_rng(seed)
-    cost = lambda r: COST_S_PER_SIMULATED_S[r.controller] * runner._duration(r.scenario)  # noqa: E731
-    # the oracle's runs are the slowest, the state-estimated ones are not decided in lock-step
-    pool = [r for e in EXPERIMENTS for r in plan(e) if r.model != "oracle" and r.variant != "mpc:estimated"]
-    order = [pool[i] for i in rng.permutation(len(pool))]
+    everything = pool()
+    order = [everything[i] for i in rng.permutation(len(everything))]
     sample, spent = [], 0.0
-    for e in EXPERIMENTS:
+    for e in POOL_EXPERIMENTS:
         for c in CONTROLLERS:
             first = next((r for r in order if r.experiment == e and r.controller == c), None)
             if first is not None:
                 sample.append(first)
-                spent += cost(first)
+                spent += cost_s(first)
+    chosen = set(sample)
     for r in order:
         if spent >= budget_s:
             break
-        if r not in sample and spent + cost(r) <= budget_s:
+        if r not in chosen and spent + cost_s(r) <= budget_s:
             sample.append(r)
-            spent += cost(r)
+            chosen.add(r)
+            spent += cost_s(r)
     return sample
 
 
