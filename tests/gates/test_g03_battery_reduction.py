@@ -30,8 +30,20 @@ def test_reference_is_converged_in_space_and_time(gate, loads):
     assert ok, worst
 
 
-def test_two_state_matches_converged_reference(gate, loads):
+def test_two_state_matches_converged_reference(gate, loads, printed):
     res = {k: rb.compare(inp, t0, P, n_nodes=64) for k, (inp, t0) in loads.items()}
+    # what the paper prints (notebook 03's table and values) is what the gate measures, row by row
+    import pandas as pd
+
+    from openev import paths
+
+    tab = pd.read_csv(paths.TABLES / "tab04_battery_reference.csv")
+    assert len(tab) == len(res), f"tab04_battery_reference.csv has {len(tab)} rows for {len(res)} scenarios"
+    for (k, r), row in zip(res.items(), tab.itertuples()):
+        for col in ("rmse_t_batt_K", "rmse_gradient_K"):
+            assert getattr(row, col) == pytest.approx(r[col], rel=1e-9), f"tab04 {row.scenario} {col} is stale"
+    printed("battery_reference", "BattRefRmseMax", max(r["rmse_t_batt_K"] for r in res.values()))
+    printed("battery_reference", "BattRefGradRmseMax", max(r["rmse_gradient_K"] for r in res.values()))
     worst_k = max(res, key=lambda k: res[k]["rmse_t_batt_K"])
     w = res[worst_k]["rmse_t_batt_K"]
     g = max(r["rmse_gradient_K"] for r in res.values())

@@ -17,7 +17,7 @@ def batch():
     return bmw.load_batch()
 
 
-def test_grouped_by_trip(gate, batch):
+def test_grouped_by_trip(gate, batch, printed):
     df = bmw.battery_holdout(batch, bmw.grouped_splits(batch.trips))
     assert len(df) == bmw.N_FOLDS and sorted(sum((list(t) for _, t in bmw.grouped_splits(batch.trips).values()), [])) \
         == sorted(batch.trips)
@@ -33,6 +33,10 @@ def test_grouped_by_trip(gate, batch):
                "pooled held-out pack RMSE", CLAIM,
                f"{p['rmse_plant_params_K']:.2f} K ({', '.join(f'{k} {v:g}' for k, v in bmw.plant_theta().items())})",
                f"<= {TOL_TRIP_K} K", p["rmse_plant_params_K"] <= TOL_TRIP_K)
+    printed("bmw", "BmwTrips", len(batch.trips))
+    printed("bmw", "BmwBatteryRmse", p["rmse_two_state_K"])
+    printed("bmw", "BmwPersistenceRmse", p["rmse_persistence_K"])
+    printed("bmw", "BmwPlantParamsRmse", p["rmse_plant_params_K"])
     assert ok1 and ok2 and ok3, df
 
 

@@ -20,8 +20,12 @@ def test_fresh_run_reproduces_stored_outputs(gate, tmp_path):
     assert ok
 
 
-def test_reidentified_plant_cabin_matches_energyplus(gate, energyplus_comparison):
+def test_reidentified_plant_cabin_matches_energyplus(gate, energyplus_comparison, printed):
     r = energyplus_comparison
+    for macro, value in (("EplusAsIsIdRmse", r["as_is"]["id_day"]), ("EplusAsIsValRmse", r["as_is"]["val_day"]),
+                         ("EplusReidIdRmse", r["reidentified"]["id_day"]),
+                         ("EplusReidValRmse", r["reidentified"]["val_day"])):
+        printed("energyplus", macro, value)
     v, lo, hi = r["reid"]["values"], r["reid"]["lower"], r["reid"]["upper"]
     inside = all(lo[k] <= v[k] <= hi[k] for k in v)
     at_bound = [k for k in v if min(v[k] - lo[k], hi[k] - v[k]) <= 1e-6 * (hi[k] - lo[k])]
