@@ -1,6 +1,11 @@
-"""Fixtures shared by the unit, integration and gate tests."""
+"""Fixtures shared by the unit, integration and gate tests; the compiled-code cache pinned for every test
+process and the processes it starts (:func:`openev.cli.pin_numba_cache`)."""
 
 import pytest
+
+from openev.cli import pin_numba_cache
+
+pin_numba_cache()
 
 
 @pytest.fixture(scope="session")

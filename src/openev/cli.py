@@ -96,6 +96,26 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def pin_numba_cache() -> str:
+    """Put the compiled-code cache that :mod:`openev.jit` chooses (a folder per source digest) into the
+    environment as ``NUMBA_CACHE_DIR``, and return it.
+
+    numba's compiler re-reads its configuration from the environment on every compilation, so a cache
+    folder set only in ``numba.config`` is forgotten after the first one: every function decorated later
+    was cached next to its source file, keyed by that file alone, and after an edit of a kernel it calls
+    (in another file) ran the stale compiled code (found on the physics branch: a Sci-ML rollout that
+    still had the old water balance).  With the folder in the environment every compilation, and every
+    process this one starts (notebook kernels, workers), uses the digest's folder."""
+    import os
+
+    import numba
+
+    from . import jit  # noqa: F401  (sets numba.config.CACHE_DIR unless NUMBA_CACHE_DIR is set)
+
+    os.environ.setdefault("NUMBA_CACHE_DIR", numba.config.CACHE_DIR)
+    return os.environ["NUMBA_CACHE_DIR"]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="openev", description="OpenEV-ThermoSciML, a benchmark for battery-electric vehicle thermal management.",
@@ -156,6 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("params", help="print the parameter table")
     p.set_defaults(func=_cmd_params)
     args = parser.parse_args(argv)
+    pin_numba_cache()
     try:
         return args.func(args)
     except Exception as exc:  # a clear one-line message for users; tracebacks with OPENEV_DEBUG=1
