@@ -213,11 +213,14 @@ def test_a_slow_decision_exceeds_the_time_limit():
 
 def test_finished_user_runs_are_kept_for_the_same_controller_code(tmp_path):
     kpi = {m: 1.0 for m in metrics.ALL_METRICS}
-    lines = [{"version": "v1", "plant": "python", "scenario": "A", "seed": 0, **kpi},
+    rv = {k: evaluate.run_version("v1", "python", k) for k in ("A", "C")}
+    lines = [{"version": "v1", "plant": "python", "scenario": "A", "seed": 0, "run_version": rv["A"], **kpi},
              {"version": "v0", "plant": "python", "scenario": "A", "seed": 1, **kpi},  # older code: not reused
-             {"version": "v1", "plant": "fmu", "scenario": "C", "seed": 0, **kpi}]
+             {"version": "v1", "plant": "fmu", "scenario": "C", "seed": 0, **kpi},
+             {"version": "v1", "plant": "python", "scenario": "C", "seed": 0, **kpi}]  # no run version: recomputed
     (tmp_path / evaluate.RUNS_FILE).write_text("\n".join(json.dumps(x) for x in lines) + '\n{"cut by an interr')
-    assert set(evaluate._finished(tmp_path, "v1", "python")) == {("A", 0)}
+    done, notes = evaluate._finished(tmp_path, "v1", "python", ["A", "C"])
+    assert set(done) == {("A", 0)} and len(notes) == 1 and notes[0].startswith(f"{evaluate.RUNS_FILE}: the runs of C")
     spec = f"{paths.ROOT / 'examples' / 'pi_controller.py'}:make"
     assert evaluate.controller_version(spec) == evaluate.controller_version(spec)
 
