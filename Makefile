@@ -36,7 +36,9 @@ $(STAMP): environment.lock pyproject.toml
 	@echo "==> creating $(VENV) from environment.lock with $(PYTHON)"
 	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), "Python 3.11 is required, found " + sys.version' 
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock $(PIP_QUIET)
+	@echo "==> installing the $$(grep -c '^[a-z0-9]' environment.lock) pinned packages of environment.lock (hash-checked; pip's progress follows)"
+	$(PY) -m pip install --progress-bar off --disable-pip-version-check --require-hashes --no-deps -r environment.lock $(PIP_QUIET) \
+	  | grep -E '^(Collecting|Installing|Successfully)' --line-buffered | sed -e 's/^/    /'; test $${PIPESTATUS[0]} -eq 0
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . $(PIP_QUIET)
 	$(PY) -m pip check
 	touch $@
@@ -156,8 +158,9 @@ latex:  ## install what the paper needs (Debian/Ubuntu packages, with sudo unles
 	  command -v apt-get >/dev/null || { echo "latexmk not found and no apt-get: install a TeX distribution with latexmk"; exit 1; }; \
 	  SUDO=""; [ "$$(id -u)" -ne 0 ] && SUDO="sudo"; \
 	  echo "==> installing LaTeX for the paper: $(LATEX_PACKAGES)"; \
-	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends \
-	    $(LATEX_PACKAGES) > /dev/null
+	  $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q --no-install-recommends \
+	    $(LATEX_PACKAGES) | grep -E '^(Get:|Setting up|Unpacking)' --line-buffered | sed -e 's/^/    /'; \
+	  command -v latexmk >/dev/null || { echo "the LaTeX install failed: see apt-get's messages above"; exit 1; }
 
 clean:  ## remove caches (keeps .venv and committed results)
 	rm -rf .cache .pytest_cache
