@@ -2,9 +2,10 @@
 matches the converged reference within 0.10 degC RMSE on every scenario's battery load."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
-from openev import control, episode, scenarios
+from openev import control, episode, paths, scenarios
 from openev.experiments import cases
 from openev.params import PlantParams
 from openev.validation import battery_reference as rb
@@ -33,10 +34,6 @@ def test_reference_is_converged_in_space_and_time(gate, loads):
 def test_two_state_matches_converged_reference(gate, loads, printed):
     res = {k: rb.compare(inp, t0, P, n_nodes=64) for k, (inp, t0) in loads.items()}
     # what the paper prints (notebook 03's table and values) is what the gate measures, row by row
-    import pandas as pd
-
-    from openev import paths
-
     tab = pd.read_csv(paths.TABLES / "tab04_battery_reference.csv")
     assert len(tab) == len(res), f"tab04_battery_reference.csv has {len(tab)} rows for {len(res)} scenarios"
     for (k, r), row in zip(res.items(), tab.itertuples()):
