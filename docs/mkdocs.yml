@@ -17,6 +17,7 @@ nav:
   - Run engine and clusters: run-engine.md
   - The FMU: fmu.md
   - Validation evidence: validation.md
+  - "Cross-check your car and site": crosscheck.md
   - "Cabin structure: the ladder": cabin-ladder.md
   - API reference: api.md
 hooks:

@@ -55,6 +55,36 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return evaluate.main(args)
 
 
+def _month_day(text: str) -> tuple[int, int]:
+    try:
+        m, d = (int(x) for x in text.split("-"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected MONTH-DAY, e.g. 7-20, got {text!r}") from None
+    return m, d
+
+
+def _cmd_crosscheck(args: argparse.Namespace) -> int:
+    import dataclasses
+    import json
+
+    from .params import BodyParams
+    from .validation import energyplus as ep
+
+    try:
+        overrides = json.loads(args.body) if args.body else {}
+    except json.JSONDecodeError as e:
+        raise ValueError(f"--body must be a JSON object of BodyParams fields: {e}") from None
+    unknown = set(overrides) - {f.name for f in dataclasses.fields(BodyParams)}
+    if unknown:
+        raise ValueError(f"--body: {sorted(unknown)} are not BodyParams fields (openev params lists them)")
+    kw = {k: v for k, v in (("id_day", args.id_day), ("val_day", args.val_day)) if v is not None}
+    if args.run_period:
+        kw["run_period"] = (*args.run_period[0], *args.run_period[1])
+    check = ep.CrossCheck(site=args.site, heading_deg=args.heading, body=BodyParams(**overrides), **kw)
+    ep.cross_check(check, Path(args.out), idf=Path(args.idf) if args.idf else None, refit=not args.no_refit)
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from . import experiments
 
@@ -173,6 +203,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--budget", type=float, default=120.0, metavar="S",
                    help="estimated seconds of runs to draw beyond one run of every experiment and controller")
     p.set_defaults(func=_cmd_verify)
+    p = sub.add_parser("crosscheck", help="cross-check the plant's cabin against EnergyPlus for a car, site and heading")
+    p.add_argument("--site", default="golden", metavar="SITE|EPW", help="a bundled TMY3 site or the path of an EPW file")
+    p.add_argument("--heading", type=float, default=180.0, help="direction the car faces, deg clockwise from north")
+    p.add_argument("--body", default=None, metavar="JSON", help='BodyParams overrides, e.g. \'{"length_m": 2.2}\'')
+    p.add_argument("--idf", default=None, help="your own one-zone IDF (default: the generated car cabin)")
+    p.add_argument("--run-period", nargs=2, type=_month_day, default=None, metavar="M-D",
+                   help="first and last day of the run (default 7-18 7-27); the first day settles the soak")
+    p.add_argument("--id-day", type=_month_day, default=None, metavar="M-D", help="identification day (default 7-20)")
+    p.add_argument("--val-day", type=_month_day, default=None, metavar="M-D", help="held-out day (default 7-25)")
+    p.add_argument("--no-refit", action="store_true", help="score the plant's defaults only (no re-identification)")
+    p.add_argument("--out", default="crosscheck", help="folder for outputs.csv, comparison.csv, summary.json, crosscheck.png")
+    p.set_defaults(func=_cmd_crosscheck)
     p = sub.add_parser("params", help="print the parameter table")
     p.set_defaults(func=_cmd_params)
     args = parser.parse_args(argv)

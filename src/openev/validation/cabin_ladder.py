@@ -172,9 +172,8 @@ RUNGS = ("two_node", "sky_linear", "oriented", "exterior", "envelope", "envelope
 
 
 # the glazing's solar transmittance at normal incidence from the IDF's simple glazing (U 5.6, SHGC 0.55)
-# by EnergyPlus's simple-glazing correlation (Engineering Reference: T_sol = 0.939998 SHGC^2 + 0.20332 SHGC
-# for U > 4.5 W/m2K and SHGC < 0.7206); a property of the glass, not a fitted number
-TAU_GLAZING = 0.939998 * 0.55 ** 2 + 0.20332 * 0.55
+# by EnergyPlus's simple-glazing correlation; a property of the glass, not a fitted number
+TAU_GLAZING = ep.simple_glazing_transmittance(0.55)
 
 
 def fit(rung: str, d1: pd.DataFrame, d2: pd.DataFrame, fixed: dict | None = None) -> dict:
