@@ -3,7 +3,9 @@
 At the end of the session the records are printed one line per gate.  Only a full gate run
 (every ``test_g*.py`` collected, nothing deselected, not stopped early: ``make gates`` or
 ``make test``) writes ``results/gates.csv`` and the paper's gate statement generated from it;
-a partial run (one file, ``-k``, ``-x`` stopping) leaves the committed gate table alone.
+a partial run (one file, ``-k``, ``-x`` stopping) leaves the committed gate table alone, and so
+does a run in which any test failed unexpectedly (its gate table goes to ``.cache/gates.csv``): a
+failing ``make test`` leaves the tree as it found it.
 """
 
 from __future__ import annotations
@@ -25,13 +27,22 @@ def pytest_deselected(items):
     _deselected.extend(items)
 
 
-def full_gate_run(session) -> bool:
-    """Whether this session ran every gate file in full (so it may rewrite the committed gate table)."""
+def full_gate_run(session, deselected=None) -> bool:
+    """Whether this session ran every gate file in full (so its records are a whole gate table)."""
     here = Path(__file__).parent
     files = {p.name for p in here.glob("test_g*.py")}
     ran = {Path(str(i.fspath)).name for i in session.items if Path(str(i.fspath)).parent == here}
-    skipped = any(Path(str(i.fspath)).parent == here for i in _deselected)
+    skipped = any(Path(str(i.fspath)).parent == here for i in (_deselected if deselected is None else deselected))
     return ran == files and not skipped and not session.shouldstop and not session.shouldfail
+
+
+def gate_table_path(session, deselected=None) -> Path | None:
+    """Where this session's gate table goes: the committed ``results/gates.csv`` after a full run in which no
+    test failed unexpectedly (a strict xfail is expected), ``.cache/gates.csv`` after a full run with failures,
+    nowhere after a partial run."""
+    if not full_gate_run(session, deselected):
+        return None
+    return GATE_FILE if session.testsfailed == 0 else paths.ROOT / ".cache" / "gates.csv"
 
 
 @pytest.fixture
@@ -100,15 +111,20 @@ def pytest_terminal_summary(terminalreporter):
 
 
 def pytest_sessionfinish(session):
-    if not _records or not full_gate_run(session):
+    target = gate_table_path(session) if _records else None
+    if target is None:
         return  # a partial gate run never rewrites the committed gate table
     rows = sorted(({k: v for k, v in r.items() if k in FIELDS} for r in _records), key=lambda r: (r["gate"], r["check"]))
-    GATE_FILE.parent.mkdir(parents=True, exist_ok=True)
-    with open(GATE_FILE, "w", newline="") as fh:
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with open(target, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=FIELDS, lineterminator="\n")
         w.writeheader()
         w.writerows(rows)
-    write_gate_statement(rows)
+    if target == GATE_FILE:
+        write_gate_statement(rows)
+    else:
+        print(f"\n{session.testsfailed} test(s) failed: the committed results/gates.csv is left alone; "
+              f"this run's gate table is {target.relative_to(paths.ROOT)}")
 
 
 def write_gate_statement(rows: list[dict]) -> None:

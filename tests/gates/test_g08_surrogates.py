@@ -34,7 +34,17 @@ def test_sciml_is_exact_on_the_conserved_quantities(gate, scores):
     assert ok
 
 
-def test_sciml_beats_blackbox_and_koopman_on_every_state(gate, scores):
+def test_sciml_beats_blackbox_and_koopman_on_every_state(gate, scores, printed):
+    s = scores  # what the paper prints from the out-of-distribution test (notebook 07) is what G08 measures
+    for macro, value in (("SurOodSciml", s.loc["sciml", "overall"]), ("SurOodBlackbox", s.loc["blackbox", "overall"]),
+                         ("SurOodKoopman", s.loc["koopman", "overall"]),
+                         ("SurOodTbattSciml", s.loc["sciml", "rmse_t_batt_K"]),
+                         ("SurOodTcabSciml", s.loc["sciml", "rmse_t_cab_K"]),
+                         ("SurOodSocScimlPp", 100 * s.loc["sciml", "rmse_soc"])):
+        printed("surrogates", macro, value)
+    for m in ("blackbox", "koopman"):
+        for col, name in (("rmse_t_batt_K", "Tbatt"), ("rmse_t_cab_K", "Tcab")):
+            printed("surrogates", f"SurOod{name}Ratio{m.capitalize()}", s.loc[m, col] / s.loc["sciml", col])
     cols = [f"rmse_{n}" for n in vocabulary.OBSERVED]
     best = {c: min(scores.loc[m, c] for m in ("blackbox", "koopman")) for c in cols}
     margins = {c: best[c] / scores.loc["sciml", c] if scores.loc["sciml", c] > 0 else float("inf") for c in cols}
