@@ -24,7 +24,7 @@ export OPENBLAS_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: help setup lock data test unit integration lint gates energyplus bench reproduce notebooks experiments design fmu paper latex docs clean
+.PHONY: help setup lock data test unit integration lint gates energyplus bench reproduce verify notebooks experiments design fmu paper latex docs clean
 
 help:  ## list the targets
 	@grep -E '^[a-zA-Z_%./-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -124,6 +124,9 @@ $(NB_STAMPS)/runs_fmu.done: $(FMU)
 $(NB_STAMPS)/12_fmu.done: $(FMU) results/runs/main.csv results/runs/fmu.csv
 
 experiments: $(RUNS)  ## the closed-loop experiments (JOBS=N workers; finished runs are cached)
+
+verify: $(STAMP) data $(FMU)  ## re-run every committed run from scratch (BACKEND/SCHEDULER/JOBS as for reproduce) and report each difference -> verify.csv
+	$(VENV)/bin/openev verify --all --jobs $(JOBS) $(RUN_BACKEND)
 
 design: $(STAMP) data  ## the design, on development data: train the surrogates (results/models), the baseline's tuning (frozen in results/design_freeze.json), the MPC's steps and +-20 % check -> results/runs/{baseline_design,design,design_check}.csv
 	$(VENV)/bin/openev train

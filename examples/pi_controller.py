@@ -9,7 +9,7 @@ Two PI loops and a ventilation rule, no preview:
 
 Score it with::
 
-    openev evaluate --controller examples/pi_controller.py:make --seeds 3
+    openev evaluate --controller examples/pi_controller.py:make
 """
 
 import numpy as np

@@ -115,6 +115,22 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
     from .experiments import verify
 
+    if args.all:
+        from .experiments import runner
+
+        every = verify.pool()
+        print(f"openev verify --all: {len(every)} committed runs, about {sum(map(verify.cost_s, every)) / 3600:.1f} "
+              f"h of one core by the run engine's estimate, on {runner.resolve_jobs(args.jobs)} worker(s) here "
+              "or on the cluster", flush=True)
+        table = verify.verify_all(every, jobs=args.jobs, backend=args.backend, scheduler=args.scheduler)
+        table.to_csv(args.out, index=False)
+        bad = table[table.worst_rel > verify.TOLERANCE]
+        print(f"openev verify --all: {len(table)} committed runs re-run from scratch ({args.backend}); "
+              f"{len(bad)} differ by more than {verify.TOLERANCE:g} relative; every run's worst difference: {args.out}")
+        for r in bad.head(20).itertuples():
+            print(f"  {r.experiment}/{r.scenario}/{r.controller}/{r.model or '-'}/{r.variant}/seed {r.seed}: "
+                  f"{r.metric} {r.worst_rel:.1e}")
+        return 0 if bad.empty else 1
     seed = int(args.sample_seed) if args.sample_seed is not None else secrets.randbelow(2**31)
     sample = verify.draw_sample(seed, args.budget)
     print(f"openev verify: re-running {len(sample)} committed runs (draw seed {seed}, budget {args.budget:g} s)", flush=True)
@@ -150,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="openev", description="OpenEV-ThermoSciML, a benchmark for battery-electric vehicle thermal management.",
         epilog="examples:\n  openev run --scenario E --controller mpc --seed 3\n"
-               "  openev evaluate --controller examples/pi_controller.py:make --seeds 3\n"
+               "  openev evaluate --controller examples/pi_controller.py:make\n"
                "  openev reproduce main\n\n'openev <command> --help' describes a command.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -186,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--controller", required=True,
                    help="module:factory or path/to/file.py:factory (the module or file is imported, i.e. executed)")
     p.add_argument("--plant", default="python", choices=["python", "fmu"])
-    p.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 per scenario (>= 6 for statistics)")
+    p.add_argument("--seeds", type=int, default=6, help="seeds 0..N-1 per scenario (default 6, the fewest the statistics need)")
     p.add_argument("--scenarios", nargs="*", default=None, metavar="KEY|FILE",
                    help="paper scenario keys or scenario files (*.toml) (default: the six paper scenarios)")
     p.add_argument("--out", default="evaluation", help="folder for kpis.csv, gains.csv, stats.csv and the "
@@ -202,6 +218,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sample-seed", type=int, default=None, help="repeat a draw (default: a fresh one, printed)")
     p.add_argument("--budget", type=float, default=120.0, metavar="S",
                    help="estimated seconds of runs to draw beyond one run of every experiment and controller")
+    p.add_argument("--all", action="store_true", help="re-run every committed run instead of a sample (make verify)")
+    p.add_argument("--out", default="verify.csv", help="with --all: every run's worst relative difference")
+    p.add_argument("--jobs", default=None, help="with --all: parallel workers (default $JOBS or all cores)")
+    p.add_argument("--backend", default="loky", choices=["loky", "dask"], help="with --all: where the runs execute")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="with --all and --backend dask: the cluster")
     p.set_defaults(func=_cmd_verify)
     p = sub.add_parser("crosscheck", help="cross-check the plant's cabin against EnergyPlus for a car, site and heading")
     p.add_argument("--site", default="golden", metavar="SITE|EPW", help="a bundled TMY3 site or the path of an EPW file")

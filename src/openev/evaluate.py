@@ -135,7 +135,10 @@ def check_out(out) -> Path:
     return out
 
 
-def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, progress: bool = True,
+SEEDS = 6  # seeds 0..5 per scenario: the fewest the paired Wilcoxon test with Holm's correction needs
+
+
+def evaluate(spec: str, plant_kind: str = "python", seeds: int = SEEDS, keys=None, progress: bool = True,
              out: Path | str | None = None, decision_timeout_s: float | None = None) -> dict:
     """KPIs of the user's, the rule-based and the paper's MPC controller, their gains and statistics.
 
@@ -217,6 +220,14 @@ def evaluate(spec: str, plant_kind: str = "python", seeds: int = 3, keys=None, p
 
 
 RUNS_FILE = "runs_yours.jsonl"
+# the KPIs' names as the paper prints them (metrics.LABELS without LaTeX), with their units
+TEXT_LABELS = {m: metrics.LABELS[m].replace("CO$_2$", "CO2").replace("$", "") for m in metrics.LABELS} | {
+    "wh_per_km": "Consumption", "violation_s": "Outside a hard limit", "fog_s": "Fogged"}
+UNITS = {"energy_kWh": "kWh", "comfort_rmse": "PMV", "co2_max_ppm": "ppm", "grad_mean_K": "K", "health_pct": "%",
+         "wh_per_km": "Wh/km", "violation_s": "s", "fog_s": "s"}
+# below these baseline means a percentage compares noise (a pack with no gradient, a trip with no infection risk):
+# the gain is printed as the change in the KPI's own unit instead (assumed resolutions of each KPI)
+GAIN_FLOOR = {"energy_kWh": 0.01, "comfort_rmse": 0.05, "co2_max_ppm": 1.0, "grad_mean_K": 0.1, "health_pct": 0.01}
 # the magnitudes printed beside the gains (a gain is only as meaningful as what it is a share of)
 MAGNITUDES = ("energy_kWh", "comfort_rmse", "co2_max_ppm", "grad_mean_K", "health_pct", "wh_per_km", "violation_s",
               "fog_s")
@@ -255,6 +266,21 @@ def _finished(out: Path, version: str, plant_kind: str, keys) -> tuple[dict, lis
     return done, notes
 
 
+def gain_cells(gains: pd.DataFrame) -> pd.DataFrame:
+    """The printed gain table: per controller and scenario, each KPI's mean per-trip gain [%], or, where the
+    baseline's mean is below the KPI's :data:`GAIN_FLOOR`, the mean change in its own unit (``Δ +0.19 K``)."""
+    rows = []
+    for (c, sc), g in gains.groupby(["controller", "scenario"], sort=False):
+        row = {"controller": c, "scenario": sc}
+        for m, gm in g.groupby("metric", sort=False):
+            if abs(gm.rb.mean()) >= GAIN_FLOOR[m]:
+                row[TEXT_LABELS[m]] = f"{gm.gain_pct.mean():.1f}"
+            else:
+                row[TEXT_LABELS[m]] = f"Δ {(gm.candidate - gm.rb).mean():+.3g} {UNITS[m]}"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def main(args) -> int:
     out = check_out(args.out)
     res = evaluate(args.controller, args.plant, args.seeds, args.scenarios, out=out,
@@ -262,15 +288,16 @@ def main(args) -> int:
     res["kpis"].to_csv(out / "kpis.csv", index=False)
     res["table"].to_csv(out / "gains.csv", index=False)
     short = lambda k: Path(k).name if scenarios.is_file_spec(k) else k  # noqa: E731  (a file's name, not its path)
-    with pd.option_context("display.float_format", "{:.3g}".format, "display.width", 160):
-        print("\nmean KPIs over the seeds (energy kWh, PMV RMS, CO2 ppm, gradient K, infection %, Wh/km, "
-              "s outside a hard limit, s fogged)")
+    names = {m: f"{TEXT_LABELS[m]} [{UNITS[m]}]" for m in MAGNITUDES}
+    with pd.option_context("display.float_format", "{:.3g}".format, "display.width", 200):
+        print("\nmean KPIs over the seeds")
         mag = res["kpis"].assign(scenario=res["kpis"].scenario.map(short))
         print(mag.groupby(["scenario", "controller"], sort=False)[list(MAGNITUDES)].mean().reset_index()
-              .to_string(index=False))
-    with pd.option_context("display.float_format", "{:.1f}".format, "display.width", 160):
-        print("\nmean gain over the tuned rule-based baseline [%] (positive = better; rule_based is its production default)")
-        print(res["table"].assign(scenario=res["table"].scenario.map(short)).to_string(index=False))
+              .rename(columns=names).to_string(index=False))
+    print("\nmean gain over the tuned rule-based baseline [%] (positive = better; rule_based is its production default);\n"
+          "where the baseline's mean is too small for a share, the change in the KPI's unit (+ = worse)")
+    with pd.option_context("display.width", 200):
+        print(gain_cells(res["gains"]).assign(scenario=lambda t: t.scenario.map(short)).to_string(index=False))
     if res["stats"] is not None:
         res["stats"].to_csv(out / "stats.csv", index=False)
         s = res["stats"]

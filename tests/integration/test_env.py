@@ -124,3 +124,17 @@ def test_an_episodes_objective_is_the_sum_of_the_environments_step_costs():
     frame, _ = e.episode_result()
     assert control.trajectory_cost(frame, e._loop.scenario, e._loop.params) == pytest.approx(total, rel=1e-9)
     e.close()
+
+
+def test_evaluate_prints_a_change_where_a_share_would_compare_noise():
+    import pandas as pd
+
+    rows = [{"controller": "yours", "scenario": "A", "seed": s, "metric": m, "rb": rb, "candidate": c,
+             "gain_pct": 100 * (rb - c) / rb}
+            for s in range(2) for m, rb, c in (("energy_kWh", 1.0, 0.9), ("comfort_rmse", 1.0, 1.1),
+                                                ("co2_max_ppm", 900.0, 800.0), ("grad_mean_K", 0.02, 0.21),
+                                                ("health_pct", 5.0, 5.0))]
+    t = evaluate.gain_cells(pd.DataFrame(rows)).iloc[0]
+    assert t["Energy"] == "10.0" and t["Comfort RMSE"] == "-10.0" and t["CO2 max"] == "11.1"
+    assert t["Battery gradient"] == "Δ +0.19 K"  # not -950 %: the baseline's gradient is 0.02 K
+    assert evaluate.SEEDS == 6 and evaluate.evaluate.__defaults__[1] == 6

@@ -246,7 +246,8 @@ def test_jobs_default_and_make_agree(monkeypatch):
 
 def test_an_interrupted_sweep_says_what_is_cached_and_how_to_resume(cache_root, monkeypatch, capsys):
     runs = [experiments.Run("probe", "A", "rule_based", "", "nominal", s) for s in range(3)]
-    cache.store(runs[0], {**RESULT, "seed": 0, "key": runs[0].key(), "experiment": "probe"})
+    complete = {k: 0.0 for k in metrics.ALL_METRICS} | RESULT  # an entry of today's KPIs: reused, not recomputed
+    cache.store(runs[0], {**complete, "seed": 0, "key": runs[0].key(), "experiment": "probe"})
 
     def interrupted(batch, parent_pid=None, expected=None):
         raise KeyboardInterrupt

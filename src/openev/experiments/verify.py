@@ -9,6 +9,7 @@ C library and numba are made to pick other kernels: the committed results must c
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from .. import metrics
 from . import baseline, runner
@@ -86,3 +87,58 @@ def rerun(sample: list, progress=None) -> tuple[float, str]:
         if progress is not None:
             progress(i + 1, len(sample), run)
     return worst, where
+
+
+KEYS = ("experiment", "scenario", "controller", "model", "variant", "seed")
+
+
+def differences(fresh: pd.DataFrame, committed: pd.DataFrame) -> pd.DataFrame:
+    """Per run of ``fresh`` (one row per run, :data:`KEYS` and KPI columns) its committed row's KPIs and the
+    largest relative difference over :data:`openev.metrics.ALL_METRICS`, with the KPI where it is; a fresh run
+    without a committed row is reported with ``worst_rel`` infinite."""
+    keys = list(KEYS)
+    f = fresh.assign(seed=fresh.seed.astype(int), model=fresh.model.fillna("").astype(str))
+    c = committed.assign(seed=committed.seed.astype(int), model=committed.model.fillna("").astype(str))
+    m = f[keys + list(metrics.ALL_METRICS)].merge(c[keys + list(metrics.ALL_METRICS)], on=keys, how="left",
+                                                  suffixes=("", "_committed"), indicator=True)
+    rows = []
+    for r in m.to_dict("records"):
+        worst, where = (np.inf, "no committed row") if r["_merge"] != "both" else (0.0, "")
+        if r["_merge"] == "both":
+            for k in metrics.ALL_METRICS:
+                a, b = float(r[k]), float(r[f"{k}_committed"])
+                rel = 0.0 if a == b else abs(a - b) / max(abs(b), 1e-300)
+                if rel > worst:
+                    worst, where = rel, k
+        rows.append({**{k: r[k] for k in keys}, "worst_rel": worst, "metric": where})
+    return pd.DataFrame(rows, columns=[*keys, "worst_rel", "metric"])
+
+
+def verify_all(runs: list | None = None, jobs=None, backend: str = "loky", scheduler: str | None = None,
+               progress: bool = True) -> pd.DataFrame:
+    """Re-run every committed run (or ``runs``) from scratch and compare each with ``results/runs``.
+
+    The runs execute through the run engine (:func:`openev.experiments.runner.run_all`: local processes or a
+    Dask cluster, byte-identical either way) against an empty run cache in a temporary folder, so nothing is
+    taken from ``.cache``; returns :func:`differences` for every run (``make verify``; :func:`cost_s` estimates
+    the time)."""
+    import os
+    import tempfile
+
+    runs = pool() if runs is None else list(runs)
+    out = []
+    previous = os.environ.get("OPENEV_CACHE")
+    with tempfile.TemporaryDirectory(prefix="openev-verify-") as tmp:
+        os.environ["OPENEV_CACHE"] = tmp
+        try:
+            for e in dict.fromkeys(r.experiment for r in runs):
+                todo = [r for r in runs if r.experiment == e]
+                fresh = runner.run_all(todo, jobs=jobs, progress=progress, backend=backend, scheduler=scheduler)
+                out.append(differences(fresh.assign(experiment=e), runner.load(e).assign(experiment=e)))
+        finally:
+            if previous is None:
+                os.environ.pop("OPENEV_CACHE", None)
+            else:
+                os.environ["OPENEV_CACHE"] = previous
+    return pd.concat(out, ignore_index=True) if out else differences(pd.DataFrame(columns=[*KEYS, *metrics.ALL_METRICS]),
+                                                                        pd.DataFrame(columns=[*KEYS, *metrics.ALL_METRICS]))
