@@ -1,15 +1,20 @@
 """G06 EnergyPlus: a fresh EnergyPlus 25.2.0 run of the committed IDF reproduces the stored
 outputs; the plant's three-node cabin with the defaults every closed-loop run uses is within 1.0 degC
-RMSE of EnergyPlus on both days as it is; re-identified on one day it is within 0.20 degC RMSE on that
-day and 0.50 degC on a held-out day, every identified parameter inside its bounds."""
+RMSE of EnergyPlus on both days as it is, and parked a summer day at three TMY3 sites its peak excess
+over ambient is within 2.0 degC of EnergyPlus's car on the same weather (measured parked cars for
+scale: Grundstein, Meentemeyer & Dowd, Int. J. Biometeorol. 53 (2009), doi:10.1007/s00484-009-0211-x,
+cabin maxima 41-76 degC in Athens GA, clear summer days 68 degC on average); re-identified on one day
+it is within 0.20 degC RMSE on that day and 0.50 degC on a held-out day, every identified parameter
+inside its bounds."""
 
 import numpy as np
 import pytest
 
 from openev.validation import energyplus as ep
 
-CLAIM = ("EnergyPlus re-run reproduces stored outputs; the plant's default cabin as-is <= 1.0 degC on both days; "
-         "re-identified three-node <= 0.20 degC (id day), <= 0.50 (held out)")
+CLAIM = ("EnergyPlus re-run reproduces stored outputs; the plant's default cabin as-is <= 1.0 degC on both days and "
+         "its parked-day peak excess within 2.0 degC of EnergyPlus's at three sites; re-identified three-node <= 0.20 degC "
+         "(id day), <= 0.50 (held out)")
 TOL_ID_K, TOL_VAL_K, TOL_AS_IS_K = 0.20, 0.50, 1.0
 
 
@@ -55,4 +60,31 @@ def test_plant_defaults_as_is_match_energyplus(gate, energyplus_comparison):
     ok = gate("G06", "plant's default cabin as-is vs EnergyPlus, worse day's RMSE", CLAIM,
               f"{r['id_day']:.2f} K (id day), {r['val_day']:.2f} K (held out); peak {peak:.1f} degC against "
               f"EnergyPlus's {d1.t_zone_C.max():.1f}", f"<= {TOL_AS_IS_K} K", worst <= TOL_AS_IS_K)
+    assert ok
+
+
+SOAK_SITES = ("golden", "tampa", "sterling")
+TOL_SOAK_K = 2.0  # of a parked day's peak excess over ambient (EnergyPlus's is ~20-24 K at these sites)
+
+
+@pytest.mark.xfail(strict=True, reason="parked on 20 Jul facing south, the plant's default cabin peaks 11.1 / 9.0 / 11.0 K "
+                   "above ambient at Golden / Tampa / Sterling, EnergyPlus's car 23.7 / 20.3 / 22.7 K (54.7 / 53.6 / 56.0 "
+                   "degC; measured parked cars: cabin maxima 41-76 degC, clear summer days 68 degC on average, Grundstein "
+                   "et al. 2009): the plant soaks half as warm as the reference; issue 39 item 1")
+def test_a_parked_day_soaks_like_energyplus_at_three_sites(gate, tmp_path):
+    """The plant's defaults, parked a whole summer day at three TMY3 sites, against EnergyPlus's car on the same
+    weather (:class:`openev.validation.energyplus.CrossCheck`): the peak excess of the cabin air over ambient."""
+    from openev.params import PlantParams
+
+    cab, rows = PlantParams().cabin, []
+    for site in SOAK_SITES:
+        check = ep.CrossCheck(site=site)
+        d = ep.day(ep.run(out_csv=tmp_path / f"{site}.csv", check=check), check.id_day)
+        plant_peak = float(ep.plant_cabin(d, cab, ep.drivers(d, check), check.body).max())
+        amb = float(d.t_amb_C.max())
+        rows.append((site, plant_peak - amb, float(d.t_zone_C.max()) - amb))
+    worst = max(abs(a - b) for _, a, b in rows)
+    ok = gate("G06", "parked-day peak excess over ambient, plant defaults vs EnergyPlus, three sites", CLAIM,
+              ", ".join(f"{s} {a:+.1f} K vs {b:+.1f} K" for s, a, b in rows), f"within {TOL_SOAK_K} K at each",
+              worst <= TOL_SOAK_K)
     assert ok

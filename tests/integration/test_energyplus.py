@@ -148,3 +148,13 @@ def test_crosscheck_command_writes_its_comparison(tmp_path, capsys):
     assert "RMSE" in capsys.readouterr().out
     assert cli.main(["crosscheck", "--body", '{"wheels": 4}', "--out", str(tmp_path)]) == 1
     assert "not BodyParams fields" in capsys.readouterr().err
+
+
+def test_energyplus_glass_is_the_plants_glass_and_absorbs_half_the_sun():
+    """EnergyPlus's equivalent layer of the IDF's simple glazing: its transmittance is the plant's
+    tau_glazing (to its rounding) and the correlation's; it absorbs about half the sun it receives,
+    which the plant's envelope does not yet take up (issue 39 item 1)."""
+    o = ep.glazing_optics()
+    assert abs(o["tau"] - ep.simple_glazing_transmittance(0.55)) < 1e-4
+    assert abs(o["tau"] - ep.BODY.tau_glazing) < 1e-3
+    assert 0.45 < o["alpha"] < 0.55 and o["emissivity"] == 0.84

@@ -283,6 +283,30 @@ def run(out_csv: Path = OUTPUTS, idf: Path | None = None, check: CrossCheck | No
     return pd.read_csv(out_csv)
 
 
+def glazing_optics(check: CrossCheck | None = None) -> dict[str, float]:
+    """The glass EnergyPlus makes of the IDF's simple glazing system: the equivalent layer it derives and
+    reports in ``eplusout.eio`` (eplus_eng, "Simple Window Model").  Returns the normal-incidence solar
+    transmittance ``tau``, front and back reflectance ``rho_front``, ``rho_back``, the front absorptance
+    ``alpha = 1 - tau - rho_front`` and the thermal emissivity ``emissivity``."""
+    check = check or CrossCheck()
+    text = idf_text(check)
+    start = text.index("OutputControl:Files")
+    text = text[:start] + text[text.index(";", start) + 1:] + "\n" + _obj("Output:Constructions", "Constructions", "Materials")
+    with tempfile.TemporaryDirectory() as tmp:
+        Path(tmp, "in.idf").write_text(text)
+        proc = subprocess.run([binary(), "-w", str(check.epw()), "-d", tmp, str(Path(tmp, "in.idf"))],
+                              capture_output=True, text=True)
+        eio = Path(tmp, "eplusout.eio")
+        if proc.returncode != 0 or not eio.exists():
+            raise RuntimeError(f"EnergyPlus failed on the glazing report (exit {proc.returncode}):\n{proc.stderr[-2000:]}")
+        line = next((ln for ln in eio.read_text().splitlines() if ln.startswith(" WindowMaterial:Glazing,CAR GLASS")), None)
+    if line is None:
+        raise RuntimeError("EnergyPlus's eplusout.eio reports no equivalent layer for 'Car glass'")
+    f = line.split(",")
+    tau, rho_f, rho_b, eps = float(f[5]), float(f[6]), float(f[7]), float(f[13])
+    return {"tau": tau, "rho_front": rho_f, "rho_back": rho_b, "alpha": 1.0 - tau - rho_f, "emissivity": eps}
+
+
 def write_idf(path: Path = IDF, check: CrossCheck | None = None) -> Path:
     """Write the generated cabin IDF (:func:`idf_text`)."""
     path.parent.mkdir(parents=True, exist_ok=True)
