@@ -129,17 +129,21 @@ verify: $(STAMP) data $(FMU)  ## re-run every committed run from scratch (BACKEN
 	$(VENV)/bin/openev verify --all --jobs $(JOBS) $(RUN_BACKEND)
 
 design: $(STAMP) data  ## the design, on development data: train the surrogates (results/models), the baseline's tuning (frozen in results/design_freeze.json), the MPC's steps and +-20 % check -> results/runs/{baseline_design,design,design_check}.csv
+	@$(PY) -m openev.durations start design
 	$(VENV)/bin/openev train
 	$(VENV)/bin/openev reproduce baseline_design design design_check $(RUN_BACKEND)
 	rm -f $(NB_STAMPS)/07_surrogates.done $(NB_STAMPS)/08_controllers.done
+	@$(PY) -m openev.durations stop design
 
 notebooks: $(NB_DONE)  ## execute the stale notebooks (each writes its declared tables/figures/values)
 
 # the notebooks and experiments run JOBS at a time (independent notebooks side by side: the
 # surrogate training of notebook 07 overlaps the validation notebooks); the paper comes last
-reproduce: $(STAMP) data  ## regenerate every table, figure and value in results/, then the paper
+reproduce: $(STAMP) data  ## regenerate every table, figure and value in results/, then the paper (its time -> results/durations.csv)
+	@$(PY) -m openev.durations start reproduce
 	$(MAKE) --no-print-directory -j$(JOBS) notebooks
 	$(MAKE) --no-print-directory paper
+	@$(PY) -m openev.durations stop reproduce
 
 # ---------------------------------------------------------------- the documentation site
 docs: $(STAMP) data  ## build the documentation site (docs/) into build/site/index.html; every warning is an error

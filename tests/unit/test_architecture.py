@@ -19,7 +19,7 @@ LAYERS = {
     "jit": 1, "params": 1, "manifest": 1,
     "linalg": 1.5, "elementary": 1.5,
     "draws": 1.7,
-    "data": 2, "report": 2, "notebook": 2,
+    "data": 2, "report": 2, "notebook": 2, "durations": 2,
     "physics": 3,
     "plant": 4, "scenarios": 4, "metrics": 4,
     "models": 5, "validation": 5,
