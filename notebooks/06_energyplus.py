@@ -18,9 +18,13 @@
 # the three nodes is `data/energyplus/ladder_exploration.csv` (docs: "Cabin structure: the ladder").
 #
 # Outputs: `results/tables/tab07_energyplus.{csv,tex}`, `results/tables/tab07b_energyplus_params.csv`,
+# `results/tables/tab07c_parked_soak.{csv,tex}`,
 # `results/figures/fig03_energyplus.{pdf,png}`, `results/values/energyplus.tex`.
 
 # %%
+import tempfile
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
@@ -80,8 +84,44 @@ axes[0, 0].legend()
 fig.tight_layout()
 report.save_figure(fig, "fig03_energyplus")
 
+# %% [markdown]
+# ## The defaults the closed loop runs, and a parked day at three sites
+#
+# The first row of the table is the cabin every closed-loop run uses: the plant's defaults, reduced
+# from the 8-node reference and not fitted to EnergyPlus. It soaks far cooler. EnergyPlus's own report
+# of the glazing shows one reason: the equivalent glass it makes of the simple glazing system absorbs
+# about half the sun on it, and the plant's envelope absorbs none of it. Parked on the same day at
+# three TMY3 sites, facing south (the cross-check of `openev.validation.energyplus.CrossCheck`), the
+# plant stays about half as far above ambient as EnergyPlus's car. Gate G06 records both as failing.
+
+# %%
+optics = ep.glazing_optics()
+asis_peak = float(ep.plant_cabin(d1, P.cabin, drv1).max())
+rows = []
+with tempfile.TemporaryDirectory() as tmp:
+    for site in ("golden", "tampa", "sterling"):
+        check = ep.CrossCheck(site=site)
+        d = ep.day(ep.run(out_csv=Path(tmp) / f"{site}.csv", check=check), check.id_day)
+        t_plant = ep.plant_cabin(d, P.cabin, ep.drivers(d, check), check.body)
+        amb = float(d.t_amb_C.max())
+        rows.append({"site": site, "ambient_max_C": amb, "energyplus_max_C": float(d.t_zone_C.max()),
+                     "plant_max_C": float(t_plant.max()), "energyplus_excess_K": float(d.t_zone_C.max()) - amb,
+                     "plant_excess_K": float(t_plant.max()) - amb})
+soak = pd.DataFrame(rows)
+report.save_table(soak, "tab07c_parked_soak", formats={c: ".1f" for c in soak.columns if c != "site"},
+                  tex_columns={"site": "Site (20 Jul)", "ambient_max_C": r"ambient max [$^\circ$C]",
+                               "energyplus_max_C": r"\EPlus{} max [$^\circ$C]", "plant_max_C": r"plant max [$^\circ$C]",
+                               "energyplus_excess_K": r"\EPlus{} excess [K]", "plant_excess_K": "plant excess [K]"})
+soak, optics
+
 # %%
 report.write_values("energyplus", {
+    "EplusPlantAsIsMax": (asis_peak, ".1f"),
+    "EplusGlassAbsorptance": (optics["alpha"], ".2f"),
+    "EplusSoakPlantExcessMin": (soak.plant_excess_K.min(), ".0f"),
+    "EplusSoakPlantExcessMax": (soak.plant_excess_K.max(), ".0f"),
+    "EplusSoakEplusExcessMin": (soak.energyplus_excess_K.min(), ".0f"),
+    "EplusSoakEplusExcessMax": (soak.energyplus_excess_K.max(), ".0f"),
     "EplusAsIsIdRmse": (r["as_is"]["id_day"], ".2f"),
     "EplusAsIsValRmse": (r["as_is"]["val_day"], ".2f"),
     "EplusReidIdRmse": (r["reidentified"]["id_day"], ".2f"),

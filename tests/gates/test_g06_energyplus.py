@@ -67,22 +67,42 @@ SOAK_SITES = ("golden", "tampa", "sterling")
 TOL_SOAK_K = 2.0  # of a parked day's peak excess over ambient (EnergyPlus's is ~20-24 K at these sites)
 
 
+@pytest.fixture(scope="module")
+def soak_rows(tmp_path_factory):
+    """(site, plant's peak excess, EnergyPlus's peak excess) [K] of a parked 20 Jul at :data:`SOAK_SITES`:
+    the plant's defaults against EnergyPlus's car on the same weather (:class:`openev.validation.energyplus.CrossCheck`)."""
+    from openev.params import PlantParams
+
+    cab, rows, tmp = PlantParams().cabin, [], tmp_path_factory.mktemp("soak")
+    for site in SOAK_SITES:
+        check = ep.CrossCheck(site=site)
+        d = ep.day(ep.run(out_csv=tmp / f"{site}.csv", check=check), check.id_day)
+        plant_peak = float(ep.plant_cabin(d, cab, ep.drivers(d, check), check.body).max())
+        amb = float(d.t_amb_C.max())
+        rows.append((site, plant_peak - amb, float(d.t_zone_C.max()) - amb))
+    return rows
+
+
+def test_what_the_paper_prints_of_the_defaults_is_what_g06_measures(energyplus_comparison, soak_rows, printed):
+    """Not a gate check: the values notebook 06 prints beside the two failing checks, recomputed."""
+    from openev.params import PlantParams
+
+    d1, drv1 = energyplus_comparison["days"][0], energyplus_comparison["drivers"][0]
+    printed("energyplus", "EplusPlantAsIsMax", float(ep.plant_cabin(d1, PlantParams().cabin, drv1).max()))
+    printed("energyplus", "EplusGlassAbsorptance", ep.glazing_optics()["alpha"])
+    for who, col in (("Plant", 1), ("Eplus", 2)):
+        printed("energyplus", f"EplusSoak{who}ExcessMin", min(r[col] for r in soak_rows))
+        printed("energyplus", f"EplusSoak{who}ExcessMax", max(r[col] for r in soak_rows))
+
+
 @pytest.mark.xfail(strict=True, reason="parked on 20 Jul facing south, the plant's default cabin peaks 11.1 / 9.0 / 11.0 K "
                    "above ambient at Golden / Tampa / Sterling, EnergyPlus's car 23.7 / 20.3 / 22.7 K (54.7 / 53.6 / 56.0 "
                    "degC; measured parked cars: cabin maxima 41-76 degC, clear summer days 68 degC on average, Grundstein "
                    "et al. 2009): the plant soaks half as warm as the reference; issue 39 item 1")
-def test_a_parked_day_soaks_like_energyplus_at_three_sites(gate, tmp_path):
+def test_a_parked_day_soaks_like_energyplus_at_three_sites(gate, soak_rows):
     """The plant's defaults, parked a whole summer day at three TMY3 sites, against EnergyPlus's car on the same
-    weather (:class:`openev.validation.energyplus.CrossCheck`): the peak excess of the cabin air over ambient."""
-    from openev.params import PlantParams
-
-    cab, rows = PlantParams().cabin, []
-    for site in SOAK_SITES:
-        check = ep.CrossCheck(site=site)
-        d = ep.day(ep.run(out_csv=tmp_path / f"{site}.csv", check=check), check.id_day)
-        plant_peak = float(ep.plant_cabin(d, cab, ep.drivers(d, check), check.body).max())
-        amb = float(d.t_amb_C.max())
-        rows.append((site, plant_peak - amb, float(d.t_zone_C.max()) - amb))
+    weather: the peak excess of the cabin air over ambient."""
+    rows = soak_rows
     worst = max(abs(a - b) for _, a, b in rows)
     ok = gate("G06", "parked-day peak excess over ambient, plant defaults vs EnergyPlus, three sites", CLAIM,
               ", ".join(f"{s} {a:+.1f} K vs {b:+.1f} K" for s, a, b in rows), f"within {TOL_SOAK_K} K at each",
